@@ -1,0 +1,60 @@
+cmake_minimum_required(VERSION 3.20)
+project(thixodem VERSION 0.1.0 LANGUAGES C CXX
+        DESCRIPTION "Rest & shearing time-dependent DEM for fresh concrete (Li, Cao, Guo)")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+# ---- dependencies: Debian 12 packages only (see docs/BUILD.md / shared build notes) ----
+find_package(SUNDIALS 6.4 REQUIRED CONFIG)          # CVODE (config package, no .pc)
+find_package(Eigen3 3.4 REQUIRED CONFIG)
+find_package(GSL 2.7 REQUIRED)                      # CMake's FindGSL module
+find_package(HDF5 REQUIRED COMPONENTS C CXX)        # serial, via h5cc; never HDF5_PREFER_PARALLEL
+find_package(tomlplusplus 3 REQUIRED CONFIG)
+find_package(CLI11 2 REQUIRED CONFIG)
+find_package(nlohmann_json 3 REQUIRED CONFIG)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+if(HDF5_IS_PARALLEL)
+  message(FATAL_ERROR "thixodem needs the serial HDF5 (libhdf5-dev); parallel HDF5 was found")
+endif()
+
+# ---- warnings: on and clean, applied to our own targets only ----
+add_library(thixodem_warnings INTERFACE)
+target_compile_options(thixodem_warnings INTERFACE
+  -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion -Wnon-virtual-dtor
+  -Wold-style-cast -Wcast-align -Woverloaded-virtual -Wdouble-promotion
+  -Wformat=2 -Wimplicit-fallthrough
+  -Wno-restrict)  # GCC 12 false positive on std::string operator+ (GCC PR 105651)
+
+# Version + git hash, baked in at configure time.
+execute_process(COMMAND git rev-parse --short=12 HEAD
+                WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+                OUTPUT_VARIABLE THIXODEM_GIT_HASH OUTPUT_STRIP_TRAILING_WHITESPACE
+                ERROR_QUIET RESULT_VARIABLE _git_rc)
+if(NOT _git_rc EQUAL 0 OR THIXODEM_GIT_HASH STREQUAL "")
+  set(THIXODEM_GIT_HASH "unknown")
+endif()
+configure_file(cmake/version.hpp.in ${CMAKE_BINARY_DIR}/generated/thixodem_version.hpp @ONLY)
+
+# Modules. Include root is the repository root: `#include "kinetics/rest_state.hpp"`.
+# Dependency rule (checked by tests/module_boundaries): kinetics and dem know nothing of each
+# other; coupling depends on both; io (scenario in, results out) depends on the engines' public
+# headers only; app is the command line.
+add_subdirectory(kinetics)
+add_subdirectory(dem)
+add_subdirectory(coupling)
+add_subdirectory(io)
+add_subdirectory(app)
+
+include(CTest)
+if(BUILD_TESTING)
+  find_package(Catch2 2 REQUIRED CONFIG)
+  include(Catch)
+  add_subdirectory(tests)
+endif()
+add_subdirectory(bench)

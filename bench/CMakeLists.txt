@@ -1,0 +1,1 @@
+# Benchmarks: separate executables/commands, never ctest tests.

@@ -1,0 +1,17 @@
+# io: what enters (scenario files, input errors) and what leaves (CSV, HDF5, XDMF) — written
+# atomically. Depends on the engines' public headers only, never on their internals.
+add_library(thixodem_io
+  input_error.cpp
+  atomic_file.cpp
+  table.cpp
+  hdf5_writer.cpp
+  toml_reader.cpp          # K2: typed TOML access with file:line:key errors
+  scenario_kinetics.cpp    # K2: kinetics scenario format (docs/SCENARIO.md)
+  kinetics_output.cpp      # K2: DIR/kinetics.csv + DIR/kinetics.h5
+)
+target_include_directories(thixodem_io PUBLIC ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/generated)
+target_link_libraries(thixodem_io
+  PUBLIC HDF5::HDF5 tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json
+  PRIVATE thixodem_warnings)
+# K2: the kinetics scenario reader fills kinetics/ structs and uses its paper series.
+target_link_libraries(thixodem_io PUBLIC thixodem_kinetics)

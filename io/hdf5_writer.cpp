@@ -1,0 +1,84 @@
+#include "io/hdf5_writer.hpp"
+
+#include "thixodem_version.hpp"
+
+namespace thixodem::io {
+namespace {
+template <class T>
+void write_nd(H5::Group& group, const std::string& name, const std::vector<T>& values,
+              const H5::PredType& type, int rank, const hsize_t* dims) {
+  H5::DataSpace space(rank, dims);
+  H5::DSetCreatPropList props;
+  hsize_t total = 1;
+  for (int i = 0; i < rank; ++i) total *= dims[i];
+  if (total >= 4096) {  // chunk + compress the large ones (snapshots); tiny ones stay contiguous
+    std::vector<hsize_t> chunk(dims, dims + rank);
+    chunk[0] = std::min<hsize_t>(chunk[0], 65536);
+    props.setChunk(rank, chunk.data());
+    props.setDeflate(4);
+  }
+  H5::DataSet ds = group.createDataSet(name, type, space, props);
+  if (total > 0) ds.write(values.data(), type);
+}
+}  // namespace
+
+void write_dataset(H5::Group& group, const std::string& name, const std::vector<double>& values) {
+  const hsize_t d[1] = {values.size()};
+  write_nd(group, name, values, H5::PredType::NATIVE_DOUBLE, 1, d);
+}
+void write_dataset(H5::Group& group, const std::string& name, const std::vector<int>& values) {
+  const hsize_t d[1] = {values.size()};
+  write_nd(group, name, values, H5::PredType::NATIVE_INT, 1, d);
+}
+void write_dataset_2d(H5::Group& group, const std::string& name, const std::vector<double>& values,
+                      std::size_t rows, std::size_t cols) {
+  const hsize_t d[2] = {rows, cols};
+  write_nd(group, name, values, H5::PredType::NATIVE_DOUBLE, 2, d);
+}
+void write_dataset_2d(H5::Group& group, const std::string& name, const std::vector<int>& values,
+                      std::size_t rows, std::size_t cols) {
+  const hsize_t d[2] = {rows, cols};
+  write_nd(group, name, values, H5::PredType::NATIVE_INT, 2, d);
+}
+
+void write_attribute(H5::H5Object& object, const std::string& name, const std::string& value) {
+  H5::StrType type(H5::PredType::C_S1, value.empty() ? 1 : value.size());
+  H5::DataSpace scalar(H5S_SCALAR);
+  H5::Attribute a = object.createAttribute(name, type, scalar);
+  a.write(type, value.empty() ? std::string(1, '\0') : value);
+}
+
+void write_attribute(H5::H5Object& object, const std::string& name, double value) {
+  H5::DataSpace scalar(H5S_SCALAR);
+  H5::Attribute a = object.createAttribute(name, H5::PredType::NATIVE_DOUBLE, scalar);
+  a.write(H5::PredType::NATIVE_DOUBLE, &value);
+}
+
+void write_table(H5::Group& group, const Table& table) {
+  for (std::size_t i = 0; i < table.names.size(); ++i)
+    write_dataset(group, table.names[i], table.columns[i]);
+}
+
+void write_provenance(H5::H5File& file, const std::string& scenario_text) {
+  write_attribute(file, "thixodem_version", std::string(thixodem::version));
+  write_attribute(file, "git_hash", std::string(thixodem::git_hash));
+  write_attribute(file, "scenario", scenario_text);
+}
+
+std::vector<double> read_dataset(const H5::Group& group, const std::string& name) {
+  H5::DataSet ds = group.openDataSet(name);
+  H5::DataSpace space = ds.getSpace();
+  const auto n = static_cast<std::size_t>(space.getSimpleExtentNpoints());
+  std::vector<double> v(n);
+  if (n) ds.read(v.data(), H5::PredType::NATIVE_DOUBLE);
+  return v;
+}
+
+std::string read_string_attribute(const H5::H5Object& object, const std::string& name) {
+  H5::Attribute a = object.openAttribute(name);
+  std::string s;
+  a.read(a.getStrType(), s);
+  return s;
+}
+
+}  // namespace thixodem::io

@@ -1,0 +1,98 @@
+#include "kinetics/cvode_handle.hpp"
+
+#include <nvector/nvector_serial.h>
+#include <sundials/sundials_config.h>
+#include <sunlinsol/sunlinsol_dense.h>
+#include <sunmatrix/sunmatrix_dense.h>
+
+#include <stdexcept>
+#include <string>
+
+namespace thixodem::kinetics::detail {
+
+void check_cvode(int flag, const char* call) {
+  if (flag < 0)
+    throw std::runtime_error(std::string("CVODE: ") + call + " failed: " +
+                             CVodeGetReturnFlagName(flag) + " (" + std::to_string(flag) + ")");
+}
+
+void check_created(const void* p, const char* call) {
+  if (p == nullptr) throw std::runtime_error(std::string("SUNDIALS: ") + call + " returned NULL");
+}
+
+CvodeHandle::CvodeHandle(int dim, CVRhsFn rhs, CVLsJacFn jac, void* user_data) : rhs_(rhs) {
+#if SUNDIALS_VERSION_MAJOR >= 7
+  if (SUNContext_Create(SUN_COMM_NULL, &ctx_) != 0) throw std::runtime_error("SUNContext_Create failed");
+#else
+  if (SUNContext_Create(nullptr, &ctx_) != 0) throw std::runtime_error("SUNContext_Create failed");
+#endif
+  try {
+    y_ = N_VNew_Serial(static_cast<sunindextype>(dim), ctx_);
+    check_created(y_, "N_VNew_Serial");
+    N_VConst(0.0, y_);
+    // Fused vector operations: fewer calls per step for a 3-component state (CVODE clones y).
+    check_cvode(N_VEnableFusedOps_Serial(y_, SUNTRUE), "N_VEnableFusedOps_Serial");
+    A_ = SUNDenseMatrix(dim, dim, ctx_);
+    check_created(A_, "SUNDenseMatrix");
+    LS_ = SUNLinSol_Dense(y_, A_, ctx_);
+    check_created(LS_, "SUNLinSol_Dense");
+    mem_ = CVodeCreate(CV_BDF, ctx_);
+    check_created(mem_, "CVodeCreate");
+    check_cvode(CVodeInit(mem_, rhs_, 0.0, y_), "CVodeInit");
+    initialised_ = true;
+    check_cvode(CVodeSetUserData(mem_, user_data), "CVodeSetUserData");
+    check_cvode(CVodeSetLinearSolver(mem_, LS_, A_), "CVodeSetLinearSolver");
+    check_cvode(CVodeSetJacFn(mem_, jac), "CVodeSetJacFn");
+    configure(1e-8, 1e-14, 100000, 5);
+  } catch (...) {
+    release();
+    throw;
+  }
+}
+
+CvodeHandle::~CvodeHandle() { release(); }
+
+void CvodeHandle::release() {
+  if (mem_ != nullptr) CVodeFree(&mem_);
+  if (LS_ != nullptr) SUNLinSolFree(LS_);
+  if (A_ != nullptr) SUNMatDestroy(A_);
+  if (y_ != nullptr) N_VDestroy(y_);
+  if (ctx_ != nullptr) SUNContext_Free(&ctx_);
+  mem_ = nullptr;
+  LS_ = nullptr;
+  A_ = nullptr;
+  y_ = nullptr;
+  ctx_ = nullptr;
+}
+
+void CvodeHandle::configure(double rtol, double atol, long max_steps, int max_order) {
+  check_cvode(CVodeSStolerances(mem_, rtol, atol), "CVodeSStolerances");
+  check_cvode(CVodeSetMaxNumSteps(mem_, max_steps), "CVodeSetMaxNumSteps");
+  check_cvode(CVodeSetMaxOrd(mem_, max_order), "CVodeSetMaxOrd");
+}
+
+void CvodeHandle::restart(double t0, double t_stop) {
+  check_cvode(CVodeReInit(mem_, t0, y_), "CVodeReInit");
+  check_cvode(CVodeSetStopTime(mem_, t_stop), "CVodeSetStopTime");
+}
+
+double CvodeHandle::advance(double tout) {
+  sunrealtype t = 0.0;
+  check_cvode(CVode(mem_, tout, y_, &t, CV_NORMAL), "CVode");
+  return t;
+}
+
+CvodeCounters CvodeHandle::counters() const {
+  CvodeCounters c;
+  check_cvode(CVodeGetNumSteps(mem_, &c.steps), "CVodeGetNumSteps");
+  check_cvode(CVodeGetNumRhsEvals(mem_, &c.rhs_evals), "CVodeGetNumRhsEvals");
+  check_cvode(CVodeGetNumErrTestFails(mem_, &c.err_test_fails), "CVodeGetNumErrTestFails");
+  check_cvode(CVodeGetNumNonlinSolvIters(mem_, &c.nonlin_iters), "CVodeGetNumNonlinSolvIters");
+  check_cvode(CVodeGetNumNonlinSolvConvFails(mem_, &c.nonlin_conv_fails),
+              "CVodeGetNumNonlinSolvConvFails");
+  check_cvode(CVodeGetNumLinSolvSetups(mem_, &c.lin_setups), "CVodeGetNumLinSolvSetups");
+  check_cvode(CVodeGetNumJacEvals(mem_, &c.jac_evals), "CVodeGetNumJacEvals");
+  return c;
+}
+
+}  // namespace thixodem::kinetics::detail

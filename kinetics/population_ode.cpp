@@ -1,0 +1,161 @@
+#include "kinetics/population_ode.hpp"
+
+#include <sundials/sundials_nvector.h>
+#include <sunmatrix/sunmatrix_dense.h>
+
+#include <cmath>
+#include <stdexcept>
+
+#include "kinetics/cvode_handle.hpp"
+#include "kinetics/rest_state.hpp"
+#include "kinetics/schedule_walk.hpp"
+
+namespace thixodem::kinetics {
+
+namespace {
+
+// CVODE callbacks: plain functions on the user data (SUNDIALS-example style).
+int population_rhs_cvode(sunrealtype t, N_Vector y, N_Vector ydot, void* user_data) {
+  auto* d = static_cast<PopulationRhsData*>(user_data);
+  ++d->rhs_evals;
+  const double* yv = N_VGetArrayPointer(y);
+  double* f = N_VGetArrayPointer(ydot);
+  population_rhs(*d, t, yv, f);
+  for (int i = 0; i < population_dim; ++i)
+    if (!std::isfinite(f[i])) return -1;  // unrecoverable: CVode returns CV_RHSFUNC_FAIL
+  return 0;
+}
+
+int population_jac_cvode(sunrealtype t, N_Vector y, N_Vector /*fy*/, SUNMatrix J, void* user_data,
+                         N_Vector /*tmp1*/, N_Vector /*tmp2*/, N_Vector /*tmp3*/) {
+  auto* d = static_cast<PopulationRhsData*>(user_data);
+  ++d->jac_evals;
+  double Jr[population_dim * population_dim];
+  population_jacobian(*d, t, N_VGetArrayPointer(y), Jr);
+  for (int i = 0; i < population_dim; ++i)
+    for (int j = 0; j < population_dim; ++j) SM_ELEMENT_D(J, i, j) = Jr[i * population_dim + j];
+  return 0;
+}
+
+void check_options(const PopulationOptions& o) {
+  if (!(o.rtol > 0.0 && o.rtol < 1.0)) throw std::invalid_argument("rtol: must be in (0, 1)");
+  if (!(o.atol > 0.0)) throw std::invalid_argument("atol: must be > 0");
+  if (o.max_steps <= 0) throw std::invalid_argument("max_steps: must be > 0");
+  if (o.max_order < 1 || o.max_order > 5) throw std::invalid_argument("max_order: must be 1..5");
+}
+
+void add(PopulationStats& s, const detail::CvodeCounters& c) {
+  s.steps += c.steps;
+  s.err_test_fails += c.err_test_fails;
+  s.nonlin_iters += c.nonlin_iters;
+  s.nonlin_conv_fails += c.nonlin_conv_fails;
+  s.lin_setups += c.lin_setups;
+}
+
+}  // namespace
+
+PopulationState initial_population_state(const Rates& rates, double t_start_s) {
+  PopulationState s;
+  s.t_s = t_start_s;
+  if (t_start_s == 0.0) {
+    s.x_h = 0.0;
+    s.x_d = rates.x_d0;
+    s.x_f = 1.0 - rates.x_d0;
+  } else {
+    const RestState r = rest_state(rates, t_start_s);
+    s.x_h = r.x_h;
+    s.x_d = r.x_d;
+    s.x_f = r.x_f;
+  }
+  s.x_d_inert = 0.0;
+  return s;
+}
+
+struct PopulationIntegrator::Impl {
+  Rates rates;
+  PopulationOptions options;
+  PopulationRhsData data;
+  detail::CvodeHandle cvode;
+  PopulationStats stats;
+  std::vector<double> outputs;  // reused buffer
+
+  Impl(const Rates& r, const PopulationOptions& o)
+      : rates(r), options(o), cvode(population_dim, population_rhs_cvode, population_jac_cvode, &data) {
+    apply();
+  }
+
+  void apply() {
+    check_options(options);
+    data.beta_per_s = rates.beta_per_s;
+    data.aN_per_s = rates.aN_per_s;
+    data.kappa_over_cos = rates.kappa_over_cos;
+    data.reflocculate = options.reflocculate;
+    data.proportional_draw = options.hydration_draw == HydrationDraw::proportional;
+    cvode.configure(options.rtol, options.atol, options.max_steps, options.max_order);
+  }
+
+  template <class Sink>
+  void integrate(const Schedule& schedule, std::span<const double> outputs_sorted, Sink&& sink) {
+    stats = PopulationStats{};
+    data.rhs_evals = 0;
+    data.jac_evals = 0;
+    double* y = cvode.y();
+    detail::load_state(initial_population_state(rates, schedule.t_start_s), y);
+    bool started = false;
+    auto restart = [&](double t0, double t_stop) {
+      if (started) add(stats, cvode.counters());  // CVodeReInit resets CVODE's counters
+      cvode.restart(t0, t_stop);
+      started = true;
+    };
+    auto advance = [&](double tout) { cvode.advance(tout); };
+    detail::walk_schedule(schedule, outputs_sorted, y, stats, data, restart, advance, sink);
+    if (started) add(stats, cvode.counters());
+    stats.rhs_evals = data.rhs_evals;
+    stats.jac_evals = data.jac_evals;
+    data.segment = nullptr;
+  }
+};
+
+PopulationIntegrator::PopulationIntegrator(const Rates& rates, const PopulationOptions& options)
+    : impl_(std::make_unique<Impl>(rates, options)) {}
+PopulationIntegrator::~PopulationIntegrator() = default;
+PopulationIntegrator::PopulationIntegrator(PopulationIntegrator&&) noexcept = default;
+PopulationIntegrator& PopulationIntegrator::operator=(PopulationIntegrator&&) noexcept = default;
+
+void PopulationIntegrator::set_rates(const Rates& rates) {
+  impl_->rates = rates;
+  impl_->apply();
+}
+void PopulationIntegrator::set_options(const PopulationOptions& options) {
+  impl_->options = options;
+  impl_->apply();
+}
+const PopulationOptions& PopulationIntegrator::options() const { return impl_->options; }
+const PopulationStats& PopulationIntegrator::last_stats() const { return impl_->stats; }
+
+PopulationResult PopulationIntegrator::run(const Schedule& schedule,
+                                           std::span<const double> output_times_s) {
+  detail::validate_schedule(schedule, output_times_s);
+  const std::vector<double> outputs = detail::sorted_outputs(output_times_s);
+  PopulationResult result;
+  result.samples.reserve(outputs.size() + schedule.segments.size() + 1);
+  impl_->integrate(schedule, outputs, [&](const PopulationSample& s) { result.samples.push_back(s); });
+  result.stats = impl_->stats;
+  return result;
+}
+
+PopulationState PopulationIntegrator::final_state(const Schedule& schedule) {
+  detail::validate_schedule(schedule, {});
+  PopulationState last;
+  impl_->integrate(schedule, {}, [&](const PopulationSample& s) { last = s.state; });
+  return last;
+}
+
+PopulationResult integrate_population(const KineticParameters& p, const Schedule& schedule,
+                                      const PopulationOptions& options,
+                                      std::span<const double> output_times_s) {
+  PopulationIntegrator integrator(derive_rates(p), options);
+  return integrator.run(schedule, output_times_s);
+}
+
+}  // namespace thixodem::kinetics

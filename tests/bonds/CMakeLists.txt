@@ -1,0 +1,1 @@
+# Bond and clump tests arrive with issue 4.

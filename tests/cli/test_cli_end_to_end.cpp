@@ -1,0 +1,291 @@
+// End-to-end runs of the built `thixodem` executable (path from CMake: THIXODEM_EXE): exit
+// statuses, no partial output on bad input, the stable JSON of `kinetics point`, --help and
+// --version, `verify eq12`, the default scene. Expected physics values come from the audit.
+#include <catch2/catch.hpp>
+
+#include <H5Cpp.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "io/hdf5_writer.hpp"
+#include "thixodem_version.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path scratch(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() /
+                     ("thixodem_test_cli_e2e_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+
+struct Run {
+  int status = -1;
+  std::string out, err;
+};
+
+// Runs `thixodem ARGS` in `cwd`; stdout and stderr are captured through files outside cwd.
+Run run_thixodem(const std::string& args, const fs::path& cwd) {
+  const fs::path io = cwd.parent_path() / (cwd.filename().string() + ".io");
+  fs::create_directories(io);
+  const std::string cmd = "cd '" + cwd.string() + "' && '" + std::string(THIXODEM_EXE) + "' " + args +
+                          " >'" + (io / "out").string() + "' 2>'" + (io / "err").string() + "'";
+  const int rc = std::system(cmd.c_str());
+  Run r;
+  r.status = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  r.out = slurp(io / "out");
+  r.err = slurp(io / "err");
+  fs::remove_all(io);
+  return r;
+}
+
+bool has(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
+
+// CSV → columns by header name.
+std::map<std::string, std::vector<double>> read_csv(const fs::path& p) {
+  std::ifstream in(p);
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> names;
+  std::stringstream hs(line);
+  for (std::string n; std::getline(hs, n, ',');) names.push_back(n);
+  std::map<std::string, std::vector<double>> cols;
+  while (std::getline(in, line)) {
+    std::stringstream ls(line);
+    std::size_t i = 0;
+    for (std::string v; std::getline(ls, v, ','); ++i) cols[names.at(i)].push_back(std::stod(v));
+  }
+  return cols;
+}
+
+bool dir_has_no_outputs(const fs::path& dir) {
+  if (!fs::exists(dir)) return true;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    (void)e;
+    return false;  // not even a temporary
+  }
+  return true;
+}
+
+}  // namespace
+
+TEST_CASE("thixodem --help lists every subcommand and each subcommand lists its options") {
+  const fs::path d = scratch("help");
+  Run r = run_thixodem("--help", d);
+  CHECK(r.status == 0);
+  for (const char* s : {"kinetics", "verify", "bench"}) CHECK(has(r.out, s));
+  r = run_thixodem("kinetics --help", d);
+  CHECK(r.status == 0);
+  for (const char* s : {"scenario", "--output-dir", "point"}) CHECK(has(r.out, s));
+  r = run_thixodem("kinetics point --help", d);
+  CHECK(r.status == 0);
+  for (const char* s : {"--series", "--t0-min", "--tstar-s", "--shear-rate", "--T-C", "--units", "--json", "1/s", "min"})
+    CHECK(has(r.out, s));
+  r = run_thixodem("verify eq12 --help", d);
+  CHECK(r.status == 0);
+  CHECK(has(r.out, "--json"));
+  r = run_thixodem("bench kinetics --help", d);
+  CHECK(r.status == 0);
+  for (const char* s : {"--output-dir", "--json", "--rtols"}) CHECK(has(r.out, s));
+  fs::remove_all(d);
+}
+
+TEST_CASE("thixodem --version prints the version and the git hash") {
+  const fs::path d = scratch("version");
+  const Run r = run_thixodem("--version", d);
+  CHECK(r.status == 0);
+  CHECK(r.out == std::string("thixodem ") + thixodem::version + " (git " + thixodem::git_hash + ")\n");
+  fs::remove_all(d);
+}
+
+TEST_CASE("thixodem kinetics with no scenario runs the default scene (audit D7 values)") {
+  const fs::path d = scratch("default");
+  const Run r = run_thixodem("kinetics -o res", d);
+  INFO(r.err);
+  REQUIRE(r.status == 0);
+  CHECK(has(r.out, "x_f"));
+  CHECK(has(r.out, "k_nt [N/m]"));
+  CHECK(has(r.out, "default.toml"));
+  REQUIRE(fs::exists(d / "res" / "kinetics.h5"));
+  const auto c = read_csv(d / "res" / "kinetics.csv");
+  const auto& t = c.at("t_s");
+  const auto& x_f = c.at("x_f");
+  const auto& x_d = c.at("x_d");
+  REQUIRE(t.size() == 20);  // start, every 30 s of the 5 min rest (10 rows), 9 level ends
+  // Audit D7 (S1, SI, reflocculating): x_f 0.98549 after the rest, 0.97483 at the end of the
+  // 10 rpm level (t = 450 s), 0.97181 at the end; x_d peaks at 4.33e-3.
+  CHECK(t[10] == 300.0);
+  CHECK(x_f[10] == Approx(0.98549).margin(1e-5));
+  CHECK(t[15] == 450.0);
+  CHECK(x_f[15] == Approx(0.97483).margin(1e-5));
+  CHECK(x_f.back() == Approx(0.97181).margin(1e-5));
+  CHECK(*std::max_element(x_d.begin() + 11, x_d.end()) == Approx(4.33e-3).margin(1e-5));  // under shear
+  // conservation and Eq 15 (integer counts sum to N* = 5903)
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    CHECK(c.at("x_h")[i] + x_d[i] + x_f[i] == Approx(1.0).margin(1e-12));
+    CHECK(c.at("n_clumped")[i] + c.at("n_flocculated")[i] + c.at("n_dispersed")[i] == 5903.0);
+  }
+  fs::remove_all(d);
+}
+
+TEST_CASE("thixodem kinetics SCENARIO writes the scenario text and version into kinetics.h5") {
+  const fs::path d = scratch("scene");
+  const std::string scene = std::string(THIXODEM_SOURCE_DIR) + "/scenes/paper/series3.toml";
+  const Run r = run_thixodem("kinetics '" + scene + "' -o res -q", d);
+  INFO(r.err);
+  REQUIRE(r.status == 0);
+  CHECK(r.out.empty());
+  H5::H5File f((d / "res" / "kinetics.h5").string(), H5F_ACC_RDONLY);
+  CHECK(thixodem::io::read_string_attribute(f, "scenario") == slurp(scene));
+  CHECK(thixodem::io::read_string_attribute(f, "thixodem_version") == thixodem::version);
+  CHECK(thixodem::io::read_string_attribute(f, "git_hash") == thixodem::git_hash);
+  fs::remove_all(d);
+}
+
+TEST_CASE("thixodem kinetics: bad input exits 2 and names file/line/key and writes nothing") {
+  const fs::path d = scratch("bad");
+  const std::string good = slurp(std::string(THIXODEM_SOURCE_DIR) + "/scenes/default.toml");
+  struct Case {
+    std::string from, to, message;
+  };
+  const std::vector<Case> cases{
+      {"duration_min = 5", "duraton_min = 5", "(found 'duraton_min' on line 27: a typo?)"},
+      {"rotor_rpm = 10", "rotor_rpm = 10\nrpm_end = 1", "unknown key in [[schedule]] entry 6"},
+      {"units = \"si\"", "units = \"si\"\n[mortar]\nT_C = -3", "above freezing"},
+      {"units = \"si\"", "units = \"si\"\n[mortar]\nN = 0", "key 'mortar.N'"},
+      {"duration_s = 30", "duration_s = -30", "expected a duration > 0"},
+      {"rtol = 1e-8", "rtol = \"tight\"", "key 'ode.rtol'"},
+  };
+  for (const auto& c : cases) {
+    INFO(c.to);
+    std::string text = good;
+    text.replace(text.find(c.from), c.from.size(), c.to);
+    std::ofstream(d / "bad.toml") << text;
+    const Run r = run_thixodem("kinetics bad.toml -o res", d);
+    CHECK(r.status == 2);
+    CHECK(has(r.err, "bad.toml:"));
+    CHECK(has(r.err, c.message));
+    CHECK(dir_has_no_outputs(d / "res"));
+  }
+  std::ofstream(d / "empty.toml") << "series = 1\nschedule = []\n";
+  Run r = run_thixodem("kinetics empty.toml -o res", d);
+  CHECK(r.status == 2);
+  CHECK(has(r.err, "empty.toml:2: key 'schedule': expected at least one [[schedule]] entry"));
+  CHECK(dir_has_no_outputs(d / "res"));
+  r = run_thixodem("kinetics does-not-exist.toml -o res", d);
+  CHECK(r.status == 2);
+  CHECK(has(r.err, "does-not-exist.toml: cannot read the file"));
+  CHECK(dir_has_no_outputs(d / "res"));
+  fs::remove_all(d);
+}
+
+TEST_CASE("thixodem kinetics point --json: one object with the stable keys (audit A4/P8 values)") {
+  const fs::path d = scratch("point");
+  const Run r = run_thixodem("kinetics point --series 1 --t0-min 10 --tstar-s 300 --shear-rate 10 --json", d);
+  INFO(r.err);
+  REQUIRE(r.status == 0);
+  const auto j = nlohmann::json::parse(r.out);  // throws (fails) unless it is exactly one object
+  REQUIRE(j.is_object());
+  for (const char* k : {"x_h", "x_d", "x_f", "eq12_exact", "eq12_printed", "eq10", "ode_refloc",
+                        "ode_norefloc", "k_nt", "k_st"}) {
+    INFO(k);
+    REQUIRE(j.contains(k));
+    CHECK(j[k].is_number());
+  }
+  REQUIRE(j.contains("clamped"));
+  CHECK(j["clamped"].is_boolean());
+  // Audit P1 (rest at 10 min), A4 (after 300 s at 10 1/s), P8 (ODE), B4 (k from exact Eq 12)
+  CHECK(j["x_h"].get<double>() == Approx(0.0277777778).epsilon(1e-9));
+  CHECK(j["x_d"].get<double>() == Approx(3.0874698e-4).epsilon(1e-7));
+  CHECK(j["x_f"].get<double>() == Approx(0.97191347524).epsilon(1e-9));
+  CHECK(j["eq12_exact"].get<double>() == Approx(0.79097).margin(1e-5));
+  CHECK(j["eq12_printed"].get<double>() == Approx(0.7842).margin(1e-4));
+  CHECK(j["eq10"].get<double>() == Approx(0.8057).margin(1e-4));
+  CHECK(j["ode_refloc"].get<double>() == Approx(0.947853656).epsilon(1e-7));
+  CHECK(j["ode_norefloc"].get<double>() == Approx(0.7932).margin(1e-4));
+  CHECK(j["k_nt"].get<double>() == Approx(4137.0).margin(0.1));
+  CHECK(j["k_st"].get<double>() == Approx(1432.2).margin(0.1));
+  CHECK_FALSE(j["clamped"].get<bool>());
+  fs::remove_all(d);
+}
+
+TEST_CASE("thixodem kinetics point: clamping at t0 = 0 is reported (audit P9)") {
+  const fs::path d = scratch("clamp");
+  const Run r = run_thixodem("kinetics point --series 1 --t0-min 0 --tstar-s 10 --shear-rate 10 --json", d);
+  REQUIRE(r.status == 0);
+  const auto j = nlohmann::json::parse(r.out);
+  CHECK(j["clamped"].get<bool>());
+  CHECK(j["eq12_exact"].get<double>() == 0.0);
+  CHECK(j["eq12_exact_raw"].get<double>() == Approx(-0.0057845).margin(1e-6));
+  CHECK(j["k_nt"].get<double>() == 1000.0);
+  CHECK(j["k_st"].get<double>() == 400.0);
+  // without --json: a readable table with the same numbers
+  const Run t = run_thixodem("kinetics point --series 1 --t0-min 0 --tstar-s 10 --shear-rate 10", d);
+  CHECK(t.status == 0);
+  CHECK(has(t.out, "Eq 12 exact"));
+  CHECK(has(t.out, "[clamped"));
+  fs::remove_all(d);
+}
+
+TEST_CASE("thixodem kinetics point: bad options exit 2 with the option named") {
+  const fs::path d = scratch("pointbad");
+  Run r = run_thixodem("kinetics point --series 4 --t0-min 1 --tstar-s 1 --shear-rate 1", d);
+  CHECK(r.status == 2);
+  CHECK(has(r.err, "--series"));
+  r = run_thixodem("kinetics point --series 1 --t0-min 1 --tstar-s 1 --shear-rate 1 --T-C -5", d);
+  CHECK(r.status == 2);
+  CHECK(has(r.err, "key '--T-C': expected a temperature above freezing"));
+  r = run_thixodem("kinetics point --series 1 --t0-min -2 --tstar-s 1 --shear-rate 1", d);
+  CHECK(r.status == 2);
+  CHECK(has(r.err, "--t0-min"));
+  r = run_thixodem("kinetics point --t0-min 1 --tstar-s 1 --shear-rate 1", d);  // --series missing
+  CHECK(r.status == 2);
+  r = run_thixodem("kinetics point --series 1 --t0-min 1 --tstar-s 1 --shear-rate 1 --units SI", d);
+  CHECK(r.status == 2);
+  fs::remove_all(d);
+}
+
+TEST_CASE("thixodem verify eq12 exits 0 and its JSON says pass") {
+  const fs::path d = scratch("verify");
+  Run r = run_thixodem("verify eq12", d);
+  INFO(r.out << r.err);
+  CHECK(r.status == 0);
+  CHECK(has(r.out, "result: PASS"));
+  CHECK(has(r.out, "errata"));
+  r = run_thixodem("verify eq12 --json", d);
+  REQUIRE(r.status == 0);
+  const auto j = nlohmann::json::parse(r.out);
+  CHECK(j["pass"].get<bool>());
+  CHECK(j["readings"].size() == 2);
+  fs::remove_all(d);
+}
+
+TEST_CASE("thixodem bench kinetics with one rtol and no repeats writes work_precision.csv") {
+  const fs::path d = scratch("bench");
+  const Run r = run_thixodem("bench kinetics --rtols 1e-8 --min-seconds 0 --no-gsl -o wp", d);
+  INFO(r.err);
+  REQUIRE(r.status == 0);
+  const std::string csv = slurp(d / "wp" / "work_precision.csv");
+  CHECK(csv.rfind("method,rtol,atol,max_error,error_vs_exact_rest,us_per_prediction,", 0) == 0);
+  CHECK(has(csv, "\"cvode-bdf\",1e-08,"));
+  CHECK(has(r.out, "target (issue 2)"));
+  fs::remove_all(d);
+}

@@ -1,0 +1,1 @@
+# DEM engine tests arrive with the engine (issue 3).

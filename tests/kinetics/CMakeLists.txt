@@ -1,0 +1,13 @@
+# Kinetics tests: the audit's public checks P1–P12 and the issue's hard cases. Each case is fast.
+add_executable(test_kinetics
+  test_activation.cpp
+  test_rest_state.cpp
+  test_shear_closed_forms.cpp
+  test_population_ode.cpp
+  test_hard_cases.cpp
+  test_gsl_crosscheck.cpp
+  test_discrete_and_bonds.cpp
+  test_verify_and_bench.cpp
+)
+target_link_libraries(test_kinetics PRIVATE thixodem_kinetics Catch2::Catch2WithMain thixodem_warnings)
+catch_discover_tests(test_kinetics TEST_PREFIX "kinetics: ")

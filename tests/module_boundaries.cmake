@@ -1,0 +1,18 @@
+# Fails if a kinetics source includes a dem header or vice versa (data flows one way:
+# scenario -> kinetics / dem -> coupling -> outputs).
+set(bad "")
+foreach(pair "kinetics;dem" "dem;kinetics" "kinetics;coupling" "dem;coupling" "kinetics;io" "dem;io")
+  list(GET pair 0 module)
+  list(GET pair 1 forbidden)
+  file(GLOB_RECURSE srcs ${SOURCE_DIR}/${module}/*.hpp ${SOURCE_DIR}/${module}/*.cpp)
+  foreach(f ${srcs})
+    file(STRINGS ${f} lines REGEX "#include[ \t]+\"${forbidden}/")
+    if(lines)
+      string(APPEND bad "${f} includes ${forbidden}/: ${lines}\n")
+    endif()
+  endforeach()
+endforeach()
+if(bad)
+  message(FATAL_ERROR "module boundary violated:\n${bad}")
+endif()
+message(STATUS "module boundaries hold")
