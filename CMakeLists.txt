@@ -31,15 +31,14 @@ target_compile_options(thixodem_warnings INTERFACE
   -Wformat=2 -Wimplicit-fallthrough
   -Wno-restrict)  # GCC 12 false positive on std::string operator+ (GCC PR 105651)
 
-# Version + git hash, baked in at configure time.
-execute_process(COMMAND git rev-parse --short=12 HEAD
-                WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
-                OUTPUT_VARIABLE THIXODEM_GIT_HASH OUTPUT_STRIP_TRAILING_WHITESPACE
-                ERROR_QUIET RESULT_VARIABLE _git_rc)
-if(NOT _git_rc EQUAL 0 OR THIXODEM_GIT_HASH STREQUAL "")
-  set(THIXODEM_GIT_HASH "unknown")
-endif()
-configure_file(cmake/version.hpp.in ${CMAKE_BINARY_DIR}/generated/thixodem_version.hpp @ONLY)
+# Version + git hash: regenerated at every build (cmake/git_version.cmake), so the hash is the
+# commit actually built, not the one present when CMake first ran.
+set(THIXODEM_VERSION_HEADER ${CMAKE_BINARY_DIR}/generated/thixodem_version.hpp)
+add_custom_target(thixodem_version_header
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_SOURCE_DIR} -DOUT=${THIXODEM_VERSION_HEADER}
+          -DVERSION=${PROJECT_VERSION} -P ${CMAKE_SOURCE_DIR}/cmake/git_version.cmake
+  BYPRODUCTS ${THIXODEM_VERSION_HEADER}
+  COMMENT "version header (git hash)")
 
 # Modules. Include root is the repository root: `#include "kinetics/rest_state.hpp"`.
 # Dependency rule (checked by tests/module_boundaries): kinetics and dem know nothing of each

@@ -1,3 +1,22 @@
-# Placeholder until the DEM engine lands (issue 3).
-add_library(thixodem_dem INTERFACE)
-target_include_directories(thixodem_dem INTERFACE ${PROJECT_SOURCE_DIR})
+# thixodem_dem: the discrete-element engine (docs/DEM.md). Knows nothing of kinetics, coupling
+# or io (tests/module_boundaries.cmake checks it).
+add_library(thixodem_dem STATIC
+  particles.cpp
+  contact_params.cpp
+  walls.cpp
+  timestep.cpp
+  neighbor_grid.cpp
+  packing.cpp
+  world.cpp
+  world_lists.cpp
+  world_diagnostics.cpp
+  contact_pass.cpp
+  standard_scenes.cpp
+)
+target_include_directories(thixodem_dem PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(thixodem_dem PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX PRIVATE thixodem_warnings)
+# The hot loop (contact pass, integrator) is plain -O3 (no -march: CI machines differ). Eigen's
+# debug assertions off in every build type: they would sit inside the per-contact loop.
+# -fno-math-errno: std::sqrt becomes one instruction (no errno path); nothing here reads errno.
+target_compile_options(thixodem_dem PRIVATE $<$<NOT:$<CONFIG:Debug>>:-O3> -fno-math-errno)
+target_compile_definitions(thixodem_dem PUBLIC EIGEN_NO_DEBUG)

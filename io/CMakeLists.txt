@@ -15,3 +15,4 @@ target_link_libraries(thixodem_io
   PRIVATE thixodem_warnings)
 # K2: the kinetics scenario reader fills kinetics/ structs and uses its paper series.
 target_link_libraries(thixodem_io PUBLIC thixodem_kinetics)
+add_dependencies(thixodem_io thixodem_version_header)

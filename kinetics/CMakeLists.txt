@@ -5,6 +5,8 @@ add_library(thixodem_kinetics
   activation.cpp
   rates.cpp
   rest_state.cpp
+  rest_segment.cpp
+  shear_segment.cpp
   shear_closed_forms.cpp
   population_rhs.cpp
   cvode_handle.cpp

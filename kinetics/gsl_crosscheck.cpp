@@ -160,6 +160,7 @@ PopulationResult integrate_population_gsl(const Rates& rates, const Schedule& sc
     result.stats.err_test_fails += static_cast<long>(driver->e->failed_steps);
     check_gsl(gsl_odeiv2_driver_reset(driver.get()), "gsl_odeiv2_driver_reset");
     check_gsl(gsl_odeiv2_driver_reset_hstart(driver.get(), h0), "gsl_odeiv2_driver_reset_hstart");
+    ++result.stats.reinits;
     t = t0;
   };
   auto advance = [&](double tout) {

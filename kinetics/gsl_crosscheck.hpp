@@ -35,6 +35,8 @@ const char* gsl_method_name(GslMethod m);  // "gsl-msbdf", "gsl-rk8pd", "gsl-rkf
 // Same contract as PopulationIntegrator::run (initial state, re-start at each segment boundary,
 // outputs, clamps). Stats: steps (evolve count), err_test_fails (failed steps), rhs/jac evals
 // counted in the callbacks; nonlinear counters stay 0. rtol/atol/max_steps from options.
+// options.closed_form_rests is IGNORED: GSL integrates every segment, rests included, so that it
+// stays an independent check of the ODE (and of CVODE's closed-form rests).
 PopulationResult integrate_population_gsl(const Rates& rates, const Schedule& schedule,
                                           const PopulationOptions& options, GslMethod method,
                                           std::span<const double> output_times_s = {});

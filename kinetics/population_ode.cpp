@@ -7,8 +7,10 @@
 #include <stdexcept>
 
 #include "kinetics/cvode_handle.hpp"
+#include "kinetics/rest_segment.hpp"
 #include "kinetics/rest_state.hpp"
 #include "kinetics/schedule_walk.hpp"
+#include "kinetics/shear_segment.hpp"
 
 namespace thixodem::kinetics {
 
@@ -101,18 +103,54 @@ struct PopulationIntegrator::Impl {
     data.jac_evals = 0;
     double* y = cvode.y();
     detail::load_state(initial_population_state(rates, schedule.t_start_s), y);
-    bool started = false;
+    bool started = false;      // CVODE has run since the last reset of its counters
+    // How the current segment is solved: CVODE, or one of the closed forms.
+    enum class Mode { integrated, rest_closed, shear_closed } mode = Mode::integrated;
+    double y0[population_dim];  // a closed form's start state (y is overwritten by each output)
+    detail::ShearSegmentSolution shear;
+    double t_segment = 0.0;
     auto restart = [&](double t0, double t_stop) {
+      mode = Mode::integrated;
+      t_segment = t0;
+      const double tau = t_stop - t0;
+      if (options.closed_form_rests && data.segment->is_rest()) {
+        if (detail::rest_segment_validity(data, y, tau).valid()) {
+          mode = Mode::rest_closed;
+          for (int k = 0; k < population_dim; ++k) y0[k] = y[k];
+          ++stats.closed_form_segments;
+          return;
+        }
+        ++stats.closed_form_fallbacks;
+      } else if (options.closed_form_shear && data.shear_constant && data.c_constant_per_s > 0.0) {
+        const ShearSegmentValidity v = detail::prepare_shear_segment(data, y, tau, shear);
+        if (v.valid()) {
+          mode = Mode::shear_closed;
+          ++stats.closed_form_segments;
+          return;
+        }
+        if (v.check != ShearSegmentCheck::not_applicable) ++stats.closed_form_fallbacks;
+      }
       if (started) add(stats, cvode.counters());  // CVodeReInit resets CVODE's counters
-      cvode.restart(t0, t_stop);
+      // CVODE runs on the segment's own clock τ = t − t0 (0 at every restart): near τ = 0 time
+      // then resolves steps far below the spacing of doubles at t0 (1.1e-13 s at 600 s), which
+      // the first steps of a stiff restart can need. The RHS sees τ, so the segment starts at 0.
+      data.segment_start_s = 0.0;
+      cvode.restart(0.0, t_stop - t0);
       started = true;
+      ++stats.reinits;
     };
-    auto advance = [&](double tout) { cvode.advance(tout); };
+    auto advance = [&](double tout) {
+      switch (mode) {
+        case Mode::rest_closed: detail::rest_segment_advance(data, y0, tout - t_segment, y); break;
+        case Mode::shear_closed: detail::shear_segment_advance(shear, tout - t_segment, y); break;
+        case Mode::integrated: cvode.advance(tout - t_segment); break;
+      }
+    };
     detail::walk_schedule(schedule, outputs_sorted, y, stats, data, restart, advance, sink);
     if (started) add(stats, cvode.counters());
     stats.rhs_evals = data.rhs_evals;
     stats.jac_evals = data.jac_evals;
-    data.segment = nullptr;
+    set_segment(data, nullptr, 0.0);
   }
 };
 

@@ -6,6 +6,13 @@
 //   x_h = x_i = 0); at t_start_s > 0 the rest closed form (Eqs 1/3/4, clamped), which the ODE
 //   would reproduce by resting from mixing (test P7).
 // * At every segment boundary CVODE is re-initialised (CVodeReInit): the shear rate jumps there.
+// * Rest segments (γ̇ ≡ 0) and the output times inside them are, by default
+//   (PopulationOptions::closed_form_rests), the EXACT solution of the ODE from the segment's
+//   start state (rest_segment.hpp) — no CVODE steps — whenever its validity check holds (no
+//   hydration saturation inside the segment, flocs not exhausted); otherwise CVODE integrates
+//   the segment (counted in stats.closed_form_fallbacks). Opt-in, the same for constant-shear
+//   segments with reflocculation and the flocculated draw (PopulationOptions::closed_form_shear,
+//   shear_segment.hpp).
 // * Output: a sample at t_start, at every requested time inside the schedule, and at every
 //   segment end (sorted, duplicates merged).
 // * Outputs are projected: x_• < 0 → 0 (counted in stats.negative_clamps, the largest clamped
@@ -35,6 +42,14 @@ struct PopulationOptions {
   double atol = 1e-14;                            // fractions; audit D8 asks ≤ 1e-14
   long max_steps = 200000;                        // per segment (CVodeSetMaxNumSteps)
   int max_order = 5;                              // BDF order limit
+  // Rest segments in closed form where valid (rest_segment.hpp); false: CVODE integrates every
+  // segment (the "CVODE only" row of the work–precision table; ODE tests at rest).
+  bool closed_form_rests = true;
+  // Opt-in: constant-shear segments (with reflocculation and the flocculated draw) in closed form
+  // where valid (shear_segment.hpp: Airy functions), CVODE otherwise. With both switches on, a
+  // rest/constant-shear schedule needs no CVODE step at all (work–precision row
+  // "cvode-bdf+closed-form-shear").
+  bool closed_form_shear = false;
 };
 
 struct PopulationState {
@@ -59,7 +74,11 @@ struct PopulationStats {
   long nonlin_iters = 0;
   long nonlin_conv_fails = 0;
   long lin_setups = 0;
-  long reinits = 0;          // segment boundaries
+  long reinits = 0;          // CVODE (re-)initialisations: segments integrated numerically
+  long closed_form_segments = 0;   // segments solved in closed form (no steps): rests, and
+                                   // constant shear with closed_form_shear
+  long closed_form_fallbacks = 0;  // segments of such a kind whose closed form was not valid
+                                   // (saturation, flocs exhausted, ...) → CVODE
   long negative_clamps = 0;
   double max_negative_clamped = 0.0;  // largest |x| of a clamped negative
   double max_sum_correction = 0.0;    // largest |Σx − 1| removed by the output projection

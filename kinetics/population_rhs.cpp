@@ -6,7 +6,16 @@ namespace thixodem::kinetics {
 
 double shear_c_per_s(const PopulationRhsData& d, double t_s) {
   if (d.segment == nullptr) return 0.0;
+  if (d.shear_constant) return d.c_constant_per_s;
   return d.kappa_over_cos * d.segment->shear_rate_at(t_s - d.segment_start_s);
+}
+
+void set_segment(PopulationRhsData& d, const Segment* g, double t_start_s) {
+  d.segment = g;
+  d.segment_start_s = t_start_s;
+  d.shear_constant = g != nullptr && !g->shear_rate_of_time &&
+                     g->shear_rate_start_per_s == g->shear_rate_end_per_s;
+  d.c_constant_per_s = d.shear_constant ? d.kappa_over_cos * g->shear_rate_start_per_s : 0.0;
 }
 
 namespace {
@@ -24,6 +33,10 @@ struct Parts {
   double H, dH_dF;        // total hydration rate and its slope
 };
 
+// exp(−a) for a ≥ 0, with the underflow (a > 745: exp(−a) rounds to +0) taken without calling
+// exp: glibc's underflow path is slow, and x_f/ε_f ≈ 1e6 is the common case. Bit-identical.
+inline double exp_neg(double a) { return a > 745.5 ? 0.0 : std::exp(-a); }
+
 Parts parts(const PopulationRhsData& dat, const double* y) {
   Parts p{};
   p.s_d = y[D_] > 0.0 ? 1.0 : 0.0;
@@ -36,7 +49,7 @@ Parts parts(const PopulationRhsData& dat, const double* y) {
     p.delta = 1.0;
     p.ddelta_df = 0.0;
   } else {
-    p.delta = std::exp(-p.f / dat.floc_switch_scale);
+    p.delta = exp_neg(p.f / dat.floc_switch_scale);
     p.ddelta_df = -p.s_f * p.delta / dat.floc_switch_scale;
   }
   p.w_f = p.f;
@@ -44,7 +57,7 @@ Parts parts(const PopulationRhsData& dat, const double* y) {
   p.w_i = p.delta * p.i;
   p.W = p.w_f + p.w_d + p.w_i;
   p.F = p.f + p.d + p.i;
-  const double e = std::exp(-p.F / dat.saturation_scale);
+  const double e = exp_neg(p.F / dat.saturation_scale);
   p.H = dat.beta_per_s * (1.0 - e);
   p.dH_dF = dat.beta_per_s * e / dat.saturation_scale;
   return p;

@@ -52,12 +52,21 @@ struct PopulationRhsData {
   // nullptr = rest.
   const Segment* segment = nullptr;
   double segment_start_s = 0.0;
+  // Hot-path shortcut for a constant shear rate, set together with `segment` by the schedule walk
+  // (set_segment): c(t) = c_constant_per_s, with no call into Segment (no std::function test, no
+  // ramp arithmetic). Left false, c(t) comes from `segment` as above.
+  bool shear_constant = false;
+  double c_constant_per_s = 0.0;
   // Counters (mutable through the non-const pointer the integrators hold).
   long rhs_evals = 0;
   long jac_evals = 0;
 };
 
 double shear_c_per_s(const PopulationRhsData& d, double t_s);
+// Points d at segment g starting at t_start_s (or at no segment: nullptr) and sets the constant-
+// shear shortcut when g's shear rate is constant (bit-identical c: the ramp of a constant
+// segment is start + w·0).
+void set_segment(PopulationRhsData& d, const Segment* g, double t_start_s);
 // ydot = f(t, y).
 void population_rhs(const PopulationRhsData& d, double t_s, const double* y, double* ydot);
 // J[i*4 + j] = ∂f_i/∂y_j (row-major), exact derivative of population_rhs (where x⁺ kinks at

@@ -17,14 +17,17 @@ namespace thixodem::kinetics::detail {
 inline void validate_schedule(const Schedule& s, std::span<const double> outputs) {
   if (!(std::isfinite(s.t_start_s) && s.t_start_s >= 0.0))
     throw std::invalid_argument("schedule t_start_s: must be finite and >= 0 s");
+  // The message is built only on failure: no allocation per prediction.
+  auto where = [&](std::size_t k) {
+    return "segment " + std::to_string(k) + " ('" + s.segments[k].label + "')";
+  };
   for (std::size_t k = 0; k < s.segments.size(); ++k) {
     const Segment& g = s.segments[k];
-    const std::string where = "segment " + std::to_string(k) + " ('" + g.label + "')";
     if (!(std::isfinite(g.duration_s) && g.duration_s > 0.0))
-      throw std::invalid_argument(where + " duration_s: must be finite and > 0 s");
+      throw std::invalid_argument(where(k) + " duration_s: must be finite and > 0 s");
     for (const double rate : {g.shear_rate_at(0.0), g.shear_rate_at(g.duration_s)})
       if (!(std::isfinite(rate) && rate >= 0.0))
-        throw std::invalid_argument(where + " shear rate: must be finite and >= 0 1/s");
+        throw std::invalid_argument(where(k) + " shear rate: must be finite and >= 0 1/s");
   }
   const double t0 = s.t_start_s, t1 = s.t_end_s();
   const double slack = 1e-12 * std::max(1.0, t1);
@@ -68,7 +71,9 @@ inline PopulationState clamp_state(double t, double* y, PopulationStats& stats) 
   return s;
 }
 
-// Integrator concept: restart(t0, t_stop) from y; advance(tout) → y at tout.
+// Integrator concept: restart(t0, t_stop) from y at the start of every segment (data.segment
+// already points at it; the integrator counts its own re-initialisations and may solve a rest
+// segment in closed form instead); advance(tout) → y at tout.
 // sink(sample) receives the start, every output inside a segment and every segment end.
 template <class Restart, class Advance, class Sink>
 void walk_schedule(const Schedule& schedule, std::span<const double> outputs_sorted, double* y,
@@ -86,10 +91,8 @@ void walk_schedule(const Schedule& schedule, std::span<const double> outputs_sor
   for (std::size_t k = 0; k < schedule.segments.size(); ++k) {
     const Segment& g = schedule.segments[k];
     const double t_end = t + g.duration_s;  // same accumulation as Schedule::t_end_s()
-    data.segment = &g;
-    data.segment_start_s = t;
+    set_segment(data, &g, t);
     restart(t, t_end);
-    ++stats.reinits;
     for (; next < outputs_sorted.size() && outputs_sorted[next] < t_end - slack; ++next) {
       const double tout = outputs_sorted[next];
       advance(tout);

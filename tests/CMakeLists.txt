@@ -5,6 +5,9 @@ add_subdirectory(kinetics)
 add_subdirectory(dem)
 add_subdirectory(bonds)
 add_subdirectory(cli)
+add_subdirectory(coupling)
+add_subdirectory(dem_physics)
+add_subdirectory(dem_io)
 
 # Module boundaries: kinetics and dem never include each other; only coupling sees both.
 add_test(NAME "module boundaries: kinetics and dem are independent"

@@ -2,6 +2,8 @@
 add_executable(test_kinetics
   test_activation.cpp
   test_rest_state.cpp
+  test_rest_segment.cpp
+  test_shear_segment.cpp
   test_shear_closed_forms.cpp
   test_population_ode.cpp
   test_hard_cases.cpp

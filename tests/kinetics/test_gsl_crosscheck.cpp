@@ -50,6 +50,8 @@ TEST_CASE("gsl_odeiv2 msbdf (analytic Jacobian), rk8pd and rkf45 agree with CVOD
   PopulationOptions o;
   o.rtol = 1e-11;
   o.atol = 1e-16;
+  for (const bool closed_form_rests : {false, true}) {  // GSL always integrates the rest
+  o.closed_form_rests = closed_form_rests;
   const PopulationResult cv = PopulationIntegrator(r, o).run(s);
   for (const GslMethod m : {GslMethod::msbdf, GslMethod::rk8pd, GslMethod::rkf45}) {
     const PopulationResult g = integrate_population_gsl(r, s, o, m);
@@ -67,6 +69,9 @@ TEST_CASE("gsl_odeiv2 msbdf (analytic Jacobian), rk8pd and rkf45 agree with CVOD
     CHECK(g.stats.rhs_evals > 0);
     if (m == GslMethod::msbdf) CHECK(g.stats.jac_evals > 0);
     else CHECK(g.stats.jac_evals == 0);
+    CHECK(g.stats.closed_form_segments == 0);
+    CHECK(g.stats.reinits == 10);
+  }
   }
 }
 

@@ -29,6 +29,7 @@ TEST_CASE("stiff start: Brownian time 0.19 s against hours of hydration, from mi
   s.segments.push_back(constant_segment(4.0 * 3600.0, 0.0, "rest 4 h"));
   PopulationOptions o;
   o.rtol = 1e-9;
+  o.closed_form_rests = false;  // CVODE through the stiff start
   const std::vector<double> outputs{0.05, 0.185, 0.5, 2.0, 3600.0};
   const PopulationResult res = integrate_population(paper_series(1), s, o, outputs);
   require_physical(res);
@@ -38,6 +39,10 @@ TEST_CASE("stiff start: Brownian time 0.19 s against hours of hydration, from mi
     CHECK(std::fabs(smp.state.x_f - e.x_f) <= 1e-8);
   }
   CHECK(res.stats.steps < 5000);  // an implicit method does not need Δt < τ_B for hours
+  // By default the rest is the closed form: no steps at all.
+  const PopulationResult cf = integrate_population(paper_series(1), s, PopulationOptions{}, outputs);
+  CHECK(cf.stats.steps == 0);
+  CHECK(cf.stats.closed_form_segments == 1);
 }
 
 TEST_CASE("t0 = 0 exactly: closed forms and ODE start from mixing (x_d = 1) without NaN") {
@@ -68,6 +73,7 @@ TEST_CASE("t0 = 1e-9 s: the closed-form start keeps its digits and the ODE match
   PopulationOptions o;
   o.rtol = 1e-11;
   o.atol = 1e-17;
+  o.closed_form_rests = false;  // the ODE from the closed-form start, integrated by CVODE
   const std::vector<double> outputs{1e-6, 1.0, 60.0};
   const PopulationResult res = integrate_population(paper_series(1), s, o, outputs);
   require_physical(res);
@@ -93,10 +99,12 @@ TEST_CASE("hydration saturation at 35 °C: the saturating ODE reaches x_h = 1 an
   s.segments.push_back(constant_segment(20.0 * 60.0, 10.0, "shear"));
   s.segments.push_back(constant_segment(60.0 * 60.0, 0.0, "rest"));
   for (const HydrationDraw draw : {HydrationDraw::flocculated, HydrationDraw::proportional})
-    for (const bool refloc : {true, false}) {
+    for (const bool refloc : {true, false})
+    for (const bool closed_form_rests : {true, false}) {
       PopulationOptions o;
       o.hydration_draw = draw;
       o.reflocculate = refloc;
+      o.closed_form_rests = closed_form_rests;
       const std::vector<double> outputs{150.0 * 60.0, 163.0 * 60.0, 170.0 * 60.0};
       const PopulationResult res = integrate_population(p, s, o, outputs);
       require_physical(res);
@@ -105,6 +113,8 @@ TEST_CASE("hydration saturation at 35 °C: the saturating ODE reaches x_h = 1 an
       CHECK(f.x_f <= 1e-9);
       CHECK(f.x_d <= 1e-9);
       CHECK(res.stats.max_negative_clamped <= 1e-12);
+      // The last rest saturates inside (163 min): it always falls back to CVODE.
+      CHECK(res.stats.closed_form_fallbacks == (closed_form_rests ? 1 : 0));
     }
   // Closed form: clamped at saturation (audit D2).
   const RestState e = rest_state(derive_rates(p), 180.0 * 60.0);
@@ -124,6 +134,7 @@ TEST_CASE("hydration at 5 °C: slower by f(5 °C) = 0.3693, saturation after 975
   CHECK(res.samples[1].state.x_h == Approx(0.3693 * 600.0 / (360.0 * 60.0)).epsilon(1e-3));
   CHECK(res.samples[2].state.x_f == Approx(rest_state(r, 900.0 * 60.0).x_f).epsilon(1e-6));
   CHECK(res.final_state().x_h == Approx(1.0).margin(1e-9));
+  CHECK(res.stats.closed_form_fallbacks == 1);  // saturates inside the 17 h rest: CVODE
   // kT with T in kelvin changes τ_B by only a few % (audit D6: 0.195 s at 5 °C).
   CHECK(r.tau_B_s() == Approx(0.195).margin(5e-4));
 }
@@ -172,6 +183,9 @@ TEST_CASE("kappa a thousand times larger (0.0625) at 1e3 1/s: stiff shear c = 62
     const PopulationState end = res.final_state();
     if (refloc) CHECK(end.x_f > 0.95);
     else CHECK(end.x_f < 0.01);
+    // The rest: closed form from x_d = 0.90 with reflocculation; flocs exhausted without (CVODE).
+    CHECK(res.stats.closed_form_segments == (refloc ? 1 : 0));
+    CHECK(res.stats.closed_form_fallbacks == (refloc ? 0 : 1));
   }
   // Eq 12 is useless here (negative after 1/c = 16 ms): clamped to 0.
   CHECK(eq12_exact(r, 600.0, 1.0, 1000.0).x_fa == 0.0);
@@ -189,7 +203,9 @@ TEST_CASE("100-segment rest/shear schedule: physical at every sample, CVODE agre
   const PopulationResult a = ode.run(s);
   REQUIRE(a.samples.size() == 101);
   require_physical(a);
-  CHECK(a.stats.reinits == 100);
+  CHECK(a.stats.reinits == 60);               // the 60 shear segments: CVODE
+  CHECK(a.stats.closed_form_segments == 40);  // the 40 rests: closed form
+  CHECK(a.stats.closed_form_fallbacks == 0);
   PopulationOptions tight;
   tight.rtol = 1e-11;
   tight.atol = 1e-16;

@@ -30,6 +30,7 @@ TEST_CASE("P7 consistent ODE at rest from mixing reproduces Eqs 1/3/4 (0.01 s to
     PopulationOptions o;
     o.rtol = 1e-12;
     o.atol = 1e-16;
+    o.closed_form_rests = false;  // the ODE itself, integrated by CVODE
     PopulationIntegrator ode(r, o);
     const std::vector<double> outputs{0.01, 0.1, 1.0, 10.0, 60.0, 300.0, 600.0, 1200.0, 1800.0};
     const PopulationResult res = ode.run(rest_from_mixing(1800.0), outputs);
@@ -64,12 +65,17 @@ TEST_CASE("P8 the rest segment from mixing and a closed-form start at t0 give th
   Schedule from_mixing;
   from_mixing.segments.push_back(constant_segment(600.0, 0.0, "rest"));
   from_mixing.segments.push_back(constant_segment(300.0, 10.0, "shear"));
-  PopulationOptions o;
-  o.rtol = 1e-11;
-  o.atol = 1e-17;
-  const PopulationState f = integrate_population(paper_series(1), from_mixing, o).final_state();
-  CHECK(f.x_f == Approx(0.947853656).epsilon(1e-7));
-  CHECK(f.x_d == Approx(0.010479677).epsilon(1e-7));
+  for (const bool closed_form_rests : {false, true}) {  // rest integrated by CVODE / closed form
+    PopulationOptions o;
+    o.rtol = 1e-11;
+    o.atol = 1e-17;
+    o.closed_form_rests = closed_form_rests;
+    const PopulationResult res = integrate_population(paper_series(1), from_mixing, o);
+    const PopulationState f = res.final_state();
+    CHECK(f.x_f == Approx(0.947853656).epsilon(1e-7));
+    CHECK(f.x_d == Approx(0.010479677).epsilon(1e-7));
+    CHECK(res.stats.closed_form_segments == (closed_form_rests ? 1 : 0));
+  }
 }
 
 TEST_CASE("A4 shear without reflocculation (inert pool) gives 0.7932, close to Eq 10's decay") {
@@ -89,9 +95,11 @@ TEST_CASE("A4 shear without reflocculation (inert pool) gives 0.7932, close to E
 TEST_CASE("D7 viscometer protocol after 5 min rest (S1): 0.98549 -> 0.97483 -> 0.97181, x_d peak 4.33e-3") {
   const Schedule s = default_work_precision_schedule();  // 300 s rest + 9 levels of 30 s, γ̇ = 2ω
   REQUIRE(s.segments.size() == 10);
+  for (const bool closed_form_rests : {true, false}) {
   PopulationOptions o;
   o.rtol = 1e-10;
   o.atol = 1e-16;
+  o.closed_form_rests = closed_form_rests;
   const PopulationResult res = integrate_population(paper_series(1), s, o);
   REQUIRE(res.samples.size() == 11);
   CHECK(res.samples[1].state.x_f == Approx(0.98549).margin(5e-6));
@@ -101,6 +109,7 @@ TEST_CASE("D7 viscometer protocol after 5 min rest (S1): 0.98549 -> 0.97483 -> 0
   for (std::size_t i = 1; i < res.samples.size(); ++i) peak = std::max(peak, res.samples[i].state.x_d);
   CHECK(peak == Approx(4.33e-3).margin(5e-6));
   CHECK(res.samples[6].shear_rate_per_s == Approx(2.0 * 2.0 * std::numbers::pi * 10.0 / 60.0));
+  }
 }
 
 TEST_CASE("analytic Jacobian equals a finite-difference Jacobian of the RHS") {
@@ -184,7 +193,9 @@ TEST_CASE("PopulationIntegrator reuse: repeated runs give bit-identical results 
   CHECK(a.stats.steps > 0);
   CHECK(a.stats.rhs_evals > 0);
   CHECK(a.stats.jac_evals > 0);
-  CHECK(a.stats.reinits == 10);
+  CHECK(a.stats.reinits == 9);               // the 9 shear levels
+  CHECK(a.stats.closed_form_segments == 1);  // the 300 s rest
+  CHECK(a.stats.closed_form_fallbacks == 0);
   // A different parameter set on the same integrator object.
   ode.set_rates(series_rates(3));
   const PopulationState s3 = ode.final_state(s);

@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <string>
 
 #include "helpers.hpp"
 #include "kinetics/state_point.hpp"
@@ -93,21 +94,49 @@ TEST_CASE("work-precision (short run): CVODE error falls with rtol and the refer
   const WorkPrecisionReport rep = measure_work_precision(paper_series(1), default_work_precision_schedule(), o);
   CHECK(rep.reference_spread <= 1e-11);
   CHECK(rep.reference_error_vs_exact_rest <= 1e-11);
-  const WorkPrecisionRow* loose = nullptr;
-  const WorkPrecisionRow* tight = nullptr;
+  auto find = [&](const std::string& method, double rtol) -> const WorkPrecisionRow* {
+    for (const WorkPrecisionRow& row : rep.rows)
+      if (row.method == method && row.rtol == rtol) return &row;
+    return nullptr;
+  };
   for (const WorkPrecisionRow& row : rep.rows) {
-    if (row.method == "cvode-bdf" && row.rtol == 1e-5) loose = &row;
-    if (row.method == "cvode-bdf" && row.rtol == 1e-9) tight = &row;
     if (row.rtol > 0.0) {
-      CHECK(row.steps > 0);
+      INFO(row.method);
+      if (row.method == "cvode-bdf+closed-form-shear") CHECK(row.steps == 0);  // no segment integrated
+      else CHECK(row.steps > 0);
       CHECK(row.us_per_prediction > 0.0);
+      CHECK(row.cpu_us_per_prediction > 0.0);
       CHECK(row.max_error < 1e-4);
     }
   }
-  REQUIRE(loose != nullptr);
-  REQUIRE(tight != nullptr);
-  CHECK(tight->max_error < loose->max_error);
-  CHECK(tight->max_error < 1e-8);
-  CHECK(tight->steps > loose->steps);
-  CHECK(rep.rows.size() == 2u * 4u + 4u);  // 4 integrators × 2 rtols + 4 closed forms
+  for (const char* method : {"cvode-bdf", "cvode-bdf-ode-rests"}) {
+    const WorkPrecisionRow* loose = find(method, 1e-5);
+    const WorkPrecisionRow* tight = find(method, 1e-9);
+    INFO(method);
+    REQUIRE(loose != nullptr);
+    REQUIRE(tight != nullptr);
+    CHECK(tight->max_error < loose->max_error);
+    CHECK(tight->max_error < 1e-8);
+    CHECK(tight->steps > loose->steps);
+  }
+  // The closed-form rest: one segment without steps, and exact at its end.
+  const WorkPrecisionRow* with = find("cvode-bdf", 1e-9);
+  const WorkPrecisionRow* without = find("cvode-bdf-ode-rests", 1e-9);
+  CHECK(with->closed_form_segments == 1);
+  CHECK(without->closed_form_segments == 0);
+  CHECK(with->steps < without->steps);
+  CHECK(with->error_vs_exact_rest <= 1e-15);
+  CHECK(find("gsl-rk8pd", 1e-9)->closed_form_segments == 0);
+  REQUIRE(find("closed-form rest segment", 0.0) != nullptr);
+  CHECK(find("closed-form rest segment", 0.0)->max_error <= 1e-13);
+  // Every segment in closed form: exact to the reference's own accuracy at every rtol.
+  for (const double rtol : {1e-5, 1e-9}) {
+    const WorkPrecisionRow* all = find("cvode-bdf+closed-form-shear", rtol);
+    REQUIRE(all != nullptr);
+    CHECK(all->closed_form_segments == 10);
+    CHECK(all->max_error <= 1e-12);
+  }
+  REQUIRE(find("closed-form shear segment", 0.0) != nullptr);
+  CHECK(find("closed-form shear segment", 0.0)->max_error <= 1e-13);
+  CHECK(rep.rows.size() == 2u * 6u + 6u);  // 6 integrator rows × 2 rtols + 6 closed forms
 }

@@ -1,0 +1,188 @@
+#pragma once
+// The parallel-bond network inside the engine (issue 4, phase 2): the bonds of the physically
+// flocculated particles (paper §2.1, Fig. 1(b)) as a StepExtension of dem/world.hpp.
+//
+// What it owns: every intact bond (dem/parallel_bond.hpp's BondState, i and j = CURRENT particle
+// indices, remapped in on_reorder), the one BondLaw they share (Eqs 16-17 change it at every
+// macro step), the per-thread break queues and the log of every bond that ended.
+//
+// How it takes part in a step (dem/step_extension.hpp; docs/BONDS_CLUMPS.md §8 gives the order):
+//   add_forces  — first, if the lists were rebuilt since the last call: bonds whose pair fell out
+//                 of the pair list (World::lost_pairs()) end as "separated beyond list reach",
+//                 bonds whose two particles are now in one clump end as "absorbed into clump",
+//                 and after a renumbering the bonds are re-sorted by particle index (locality);
+//                 then the BOND PASS: every intact bond, contiguous ranges per thread, thread t
+//                 writing only buffers.force[t] / torque[t]; bonds that meet σ ≥ σ_c or τ ≥ τ_c
+//                 after their update are queued in queue[t] (no topology change in the pass).
+//   end_of_step — the queued breaks, merged and sorted by slot (independent of the thread
+//                 count), are applied: log entry, pair back to PairState::dispersed (it keeps
+//                 colliding through the viscous damping contact), bond removed from storage.
+// The contact pass of the engine already gives a bonded pair the viscous contact while it
+// touches (PFC 2004: the bond acts in parallel with the contact springs), so the bond pass only
+// adds the bond's own loads.
+//
+// The pair list is the map pair → bond: a bonded pair's list entry carries PairState::bonded
+// and law_slot = the bond's index in bonds() (World::set_pair_state). Every mutation here keeps
+// the two in step.
+#include <cstdint>
+#include <span>
+#include <string_view>
+#include <vector>
+
+#include "dem/parallel_bond.hpp"
+#include "dem/step_extension.hpp"
+#include "dem/vec3.hpp"
+
+namespace thixodem::dem {
+
+class World;
+
+// A pair of particles named by persistent ids (order free).
+struct IdPair {
+  std::uint32_t id_i = 0;
+  std::uint32_t id_j = 0;
+};
+
+// Why a bond ended. The first three are BreakMode's values (the strength criteria).
+enum class BondEnd : std::uint8_t {
+  tensile = 1,              // σ ≥ σ_c
+  shear = 2,                // τ ≥ τ_c
+  tensile_and_shear = 3,    // both in the same step
+  separated = 4,            // the pair fell out of the neighbour list (see docs §8.4)
+  absorbed_into_clump = 5,  // both particles became members of one rigid clump
+  deleted = 6,              // removed by delete_bonds (the coupling layer)
+};
+std::string_view to_string(BondEnd cause) noexcept;
+
+// One line of the break log: the bond's last state, taken before its loads were cleared.
+struct BondEndRecord {
+  double t_s = 0.0;  // time of the configuration in which the bond ended
+  std::uint32_t id_i = 0, id_j = 0;  // persistent ids; the bond's n pointed from i to j
+  BondEnd cause = BondEnd::tensile;
+  double sigma_ratio = 0.0;  // σ/σ_c at the end (Potyondy & Cundall Eq 9)
+  double tau_ratio = 0.0;    // τ/τ_c
+  double F_n = 0.0;          // N (> 0 compressive)
+  double F_s = 0.0;          // |F_s|, N
+  double M_n = 0.0;          // twisting moment, N·m
+  double M_s = 0.0;          // |M_s|, N·m
+  double created_s = 0.0;
+  Vec3 point = Vec3::Zero();  // contact point (middle of the gap), m
+
+  bool operator==(const BondEndRecord&) const = default;
+};
+
+enum class BondRefusal : std::uint8_t {
+  unknown_particle,  // an id the world does not have
+  same_particle,
+  same_clump,        // members of one clump do not interact (they are rigidly joined already)
+  already_bonded,
+  not_listed,        // the pair is not in the neighbour list: not within r_i + r_j + skin
+};
+std::string_view to_string(BondRefusal why) noexcept;
+
+struct RefusedPair {
+  IdPair pair;
+  BondRefusal why = BondRefusal::not_listed;
+};
+
+struct BondCreation {
+  std::size_t created = 0;
+  std::vector<RefusedPair> refused;
+};
+
+struct BondDeletion {
+  std::size_t deleted = 0;
+  std::size_t not_bonded = 0;  // requested pairs that had no bond
+};
+
+// Everything needed to rebuild the network exactly (io/bonds_clumps_h5.hpp writes it): bonds in
+// storage order with i, j as PERSISTENT ids, the law, and the log.
+struct BondNetworkCheckpoint {
+  BondLaw law;
+  std::vector<BondState> bonds;
+  std::vector<BondEndRecord> log;
+};
+
+class BondNetwork final : public StepExtension {
+ public:
+  // Throws std::invalid_argument for a bad law (check_bond_law).
+  explicit BondNetwork(const BondLaw& law);
+
+  // ---- operations of the coupling layer (between steps, after World::initialize) ----
+  // Bonds the given pairs, stress-free at their current configuration (a pair with a small gap
+  // is allowed while it is listed: the bond then sits at the middle of the gap). Each bonded
+  // particle that is not clumped gets ParticleClass::flocculated. Refused pairs are returned
+  // with the reason; the others are bonded in the order given.
+  BondCreation create_bonds(World& world, std::span<const IdPair> pairs);
+  // Removes the bonds of the given pairs (logged with cause `deleted`).
+  BondDeletion delete_bonds(World& world, std::span<const IdPair> pairs);
+  // Eqs 16-17: new k_n, k_s (N/m) for every bond; stored loads kept unless asked
+  // (dem/parallel_bond.hpp set_bond_stiffness). Throws std::invalid_argument (nothing changed).
+  void set_bond_stiffness(double k_n, double k_s,
+                          StoredLoadPolicy policy = StoredLoadPolicy::keep);
+  // Strengths may change too (a law per kinetics state); stiffness through the call above.
+  void set_bond_strength(double sigma_c_Pa, double tau_c_Pa);
+
+  // ---- state ----
+  const BondLaw& law() const { return law_; }
+  std::span<const BondState> bonds() const { return bonds_; }  // i, j = current indices
+  std::size_t size() const { return bonds_.size(); }
+  const std::vector<BondEndRecord>& break_log() const { return log_; }
+  // Index of the bond between two particles (persistent ids), or −1.
+  std::int64_t find(const World& world, std::uint32_t id_i, std::uint32_t id_j) const;
+  // Intact bonds of the particle at current index `index`.
+  std::uint32_t bond_count(std::size_t index) const {
+    return index < bond_count_.size() ? bond_count_[index] : 0U;
+  }
+  double elastic_energy() const;  // Σ bond_elastic_energy, J
+  // Smallest critical step of the bonded pairs with the contact springs in parallel, s (∞ when
+  // there is no bond). World::initialize asks it once; after creating bonds or stiffening them
+  // the caller compares it with World::dt_s() (time_step_ratio), since the world does not
+  // re-check its Δt after initialize.
+  double critical_time_step(const World& world) const override;
+  double time_step_ratio(const World& world) const;  // dt / critical_time_step
+
+  // ---- checkpoint ----
+  BondNetworkCheckpoint checkpoint(const World& world) const;
+  // Replaces the whole state (the world must hold the same particles, e.g. restored from its
+  // own checkpoint); re-marks the bonded pairs in the pair list and the flocculated classes.
+  // Throws std::invalid_argument when a bond's pair is unknown or not listed.
+  void restore(World& world, const BondNetworkCheckpoint& c);
+
+  // ---- StepExtension ----
+  void on_reorder(std::span<const std::uint32_t> old_index) override;
+  void add_forces(World& world, ForceBuffers& buffers) override;
+  void end_of_step(World& world) override;
+
+ private:
+  void ensure_sized(const World& world);
+  void after_rebuild(World& world);
+  void resort(World& world);
+  // Ends the bonds at the given slots (sorted ascending, unique): log, pair state, storage.
+  void end_bonds(World& world, std::span<const std::uint32_t> slots, std::span<const BondEnd> causes);
+  void release_particle(World& world, std::uint32_t index);
+
+  BondLaw law_;
+  std::vector<BondState> bonds_;
+  std::vector<std::uint32_t> bond_count_;                 // per current particle index
+  std::vector<std::vector<std::uint32_t>> queue_;         // per force buffer: slots to break
+  std::vector<BondEndRecord> log_;
+  std::vector<std::uint32_t> scratch_slots_;
+  std::vector<BondEnd> scratch_causes_;
+  std::uint64_t last_step_ = 0;     // World::step_count() of the last bond pass
+  std::uint64_t seen_rebuild_ = 0;  // World::rebuild_count() already handled
+  bool renumbered_ = false;         // on_reorder since the last re-sort
+};
+
+// For `thixodem bench dem --bonded` and tests: bonds every pair that touches now (overlap > 0,
+// dispersed, not in one clump). Returns the number of bonds created.
+std::size_t bond_all_touching_pairs(World& world, BondNetwork& network);
+
+// Upper bound of the highest angular frequency of a bonded pair whose contact springs (k_c_n,
+// k_c_s, N/m) act in parallel with the bond (dem/parallel_bond.hpp bond_max_angular_frequency
+// with the contact added to the normal and the shear-plus-rolling block), rad/s.
+double bonded_pair_max_angular_frequency(const BondState& b, const BondLaw& law, double k_c_n,
+                                         double k_c_s, double m_i, double m_j, double I_i,
+                                         double I_j, double arm_i, double arm_j);
+
+}  // namespace thixodem::dem

@@ -1,0 +1,342 @@
+// The contact pass: every listed particle pair and particle–wall candidate, once per step.
+// The hot loop of the engine. No allocation, no virtual call, no shared writes: thread t walks
+// the particle range pass_begin_[t] .. pass_begin_[t+1] (ranges balanced by list entries at
+// each rebuild) and scatters into force buffer t and wall accumulators t; World::reduce_and_kick
+// adds the buffers in buffer order. A half list visits each pair once.
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "dem/pair_laws.hpp"
+#include "dem/world.hpp"
+
+namespace thixodem::dem {
+namespace {
+
+struct PassData {
+  const Vec3* x;
+  const Vec3* v;
+  const Vec3* w;
+  const double* r;
+  const double* m;
+  const double* sqrt_m_eff;
+  const std::uint32_t* pair_offset;
+  const std::uint32_t* pair_j;
+  const PairState* pair_state;
+  const std::int32_t* pair_slot;
+  std::uint8_t* pair_touch;
+  Vec3* pair_xi;
+  const std::uint32_t* wall_offset;
+  const std::uint32_t* wall_element;
+  std::uint8_t* wall_touch;
+  Vec3* wall_xi;
+  const WallElementWorld* elements;
+  const WallSetState* sets;
+  ViscousCoefficients pp;
+  double dt;
+};
+
+// Per-thread scratch of one block's candidate contacts (structure of arrays, L1-resident).
+struct ContactScratch {
+  double *nx, *ny, *nz, *vx, *vy, *vz, *delta, *dist, *arm_i, *arm_j;
+  ContactScratch(double* base, std::size_t n)
+      : nx(base), ny(base + n), nz(base + 2 * n), vx(base + 3 * n), vy(base + 4 * n),
+        vz(base + 5 * n), delta(base + 6 * n), dist(base + 7 * n), arm_i(base + 8 * n),
+        arm_j(base + 9 * n) {}
+};
+
+struct PassAccum {
+  ContactScratch* scratch;
+  Vec3* wall_force;
+  Vec3* wall_torque;
+  double* wall_power;
+  std::uint32_t* wall_count;
+  std::uint32_t* candidates;       // scratch: touching entries of one block
+  std::uint32_t* candidate_owner;  // their owners
+};
+
+// Particles are processed in blocks: sweep 1 collects the touching pairs of a whole block
+// (branch-free), sweep 2 evaluates them in one flat loop whose iterations are independent, so
+// the out-of-order core overlaps the long sqrt/div chains of consecutive contacts (a per-
+// particle inner loop of ~2.6 contacts exposes them instead: measured 1.3× slower).
+constexpr std::size_t kBlock = 64;
+
+template <class BondedLaw>
+void pass_range(const PassData& d, std::size_t begin, std::size_t end, Vec3* F, Vec3* T,
+                PassAccum& acc, BondedLaw& bonded, int buffer) {
+  constexpr int max_shell = 8;  // shell contacts remembered per particle for de-duplication
+  std::uint32_t* const cand = acc.candidates;
+  std::uint32_t* const cand_i = acc.candidate_owner;
+  for (std::size_t b0 = begin; b0 < end; b0 += kBlock) {
+    const std::size_t b1 = std::min(end, b0 + kBlock);
+    // Sweep 1, branch-free: which listed pairs touch now (touching or not is unpredictable in
+    // a packing; a branch per entry would mispredict about half the time). The touching flags
+    // are updated here; the previous flag rides along in bit 31 of the candidate.
+    std::uint32_t nc = 0;
+    for (std::size_t i = b0; i < b1; ++i) {
+      const Vec3 xi = d.x[i];
+      const double ri = d.r[i];
+      const std::uint32_t e_begin = d.pair_offset[i], e_end = d.pair_offset[i + 1];
+      for (std::uint32_t e = e_begin; e < e_end; ++e) {
+        const std::uint32_t j = d.pair_j[e];
+        const double rs = ri + d.r[j];
+        const bool touch = (d.x[j] - xi).squaredNorm() < rs * rs;
+        bool keep = touch;
+        if constexpr (BondedLaw::active) keep = keep || d.pair_state[e] == PairState::bonded;
+        const std::uint32_t prev = d.pair_touch[e];
+        d.pair_touch[e] = static_cast<std::uint8_t>(touch);
+        cand[nc] = e | (prev << 31);
+        cand_i[nc] = static_cast<std::uint32_t>(i);
+        nc += keep ? 1U : 0U;
+      }
+    }
+    // Sweep 2: geometry and relative velocity of every candidate, into the block scratch
+    // (short independent iterations: the square roots and divisions of many contacts overlap).
+    ContactScratch& g = *acc.scratch;
+    for (std::uint32_t c = 0; c < nc; ++c) {
+      const std::uint32_t e = cand[c] & 0x7FFFFFFFU;
+      const std::uint32_t i = cand_i[c];
+      const std::uint32_t j = d.pair_j[e];
+      const Vec3& xi = d.x[i];
+      const Vec3& xj = d.x[j];
+      const double dxx = xj.x() - xi.x(), dxy = xj.y() - xi.y(), dxz = xj.z() - xi.z();
+      const double ri = d.r[i], rj = d.r[j];
+      const double dist = std::sqrt(dxx * dxx + dxy * dxy + dxz * dxz);
+      const double inv = 1.0 / dist;
+      const double nx = dxx * inv, ny = dxy * inv, nz = dxz * inv;
+      const double delta = ri + rj - dist;
+      const double arm_i = ri - 0.5 * delta;
+      const double arm_j = rj - 0.5 * delta;
+      const Vec3& vi = d.v[i];
+      const Vec3& vj = d.v[j];
+      const Vec3& wi = d.w[i];
+      const Vec3& wj = d.w[j];
+      // v_rel = (v_j − v_i) − (arm_i ω_i + arm_j ω_j) × n
+      const double ax = arm_i * wi.x() + arm_j * wj.x();
+      const double ay = arm_i * wi.y() + arm_j * wj.y();
+      const double az = arm_i * wi.z() + arm_j * wj.z();
+      g.nx[c] = nx;
+      g.ny[c] = ny;
+      g.nz[c] = nz;
+      g.vx[c] = vj.x() - vi.x() - (ay * nz - az * ny);
+      g.vy[c] = vj.y() - vi.y() - (az * nx - ax * nz);
+      g.vz[c] = vj.z() - vi.z() - (ax * ny - ay * nx);
+      g.delta[c] = delta;
+      g.dist[c] = dist;
+      g.arm_i[c] = arm_i;
+      g.arm_j[c] = arm_j;
+    }
+    // Sweep 3: the law of each pair state, and the scatter of the loads.
+    for (std::uint32_t c = 0; c < nc; ++c) {
+      const std::uint32_t e = cand[c] & 0x7FFFFFFFU;
+      const bool touching_before = (cand[c] >> 31) != 0;
+      const std::uint32_t i = cand_i[c];
+      const std::uint32_t j = d.pair_j[e];
+      const PairState state = d.pair_state[e];
+      if (state == PairState::same_clump) {
+        d.pair_touch[e] = 0;
+        continue;
+      }
+      const double nx = g.nx[c], ny = g.ny[c], nz = g.nz[c];
+      const double delta = g.delta[c], arm_i = g.arm_i[c], arm_j = g.arm_j[c];
+      double fjx = 0.0, fjy = 0.0, fjz = 0.0, tjx = 0.0, tjy = 0.0, tjz = 0.0;
+      double tix = 0.0, tiy = 0.0, tiz = 0.0;
+      if (!BondedLaw::active || delta > 0.0) {
+        double f_n, ftx, fty, ftz;
+        viscous_contact(nx, ny, nz, delta, g.vx[c], g.vy[c], g.vz[c], d.sqrt_m_eff[e], d.pp, d.dt,
+                        touching_before, d.pair_xi[e].data(), f_n, ftx, fty, ftz);
+        fjx = f_n * nx + ftx;
+        fjy = f_n * ny + fty;
+        fjz = f_n * nz + ftz;
+        // torques: T_i = −arm_i n × F_t, T_j = −arm_j n × F_t
+        const double cx = ny * ftz - nz * fty, cy = nz * ftx - nx * ftz, cz = nx * fty - ny * ftx;
+        tjx = -arm_j * cx;
+        tjy = -arm_j * cy;
+        tjz = -arm_j * cz;
+        tix = -arm_i * cx;
+        tiy = -arm_i * cy;
+        tiz = -arm_i * cz;
+      }
+      if constexpr (BondedLaw::active) {
+        if (state == PairState::bonded) {
+          PairKinematics k;
+          k.i = i;
+          k.j = j;
+          k.distance = g.dist[c];
+          k.n = Vec3(nx, ny, nz);
+          k.overlap = delta;
+          k.arm_i = arm_i;
+          k.arm_j = arm_j;
+          k.omega_i = d.w[i];
+          k.omega_j = d.w[j];
+          k.v_rel = Vec3(g.vx[c], g.vy[c], g.vz[c]);
+          k.dt = d.dt;
+          PairLoad load;
+          bonded.apply(d.pair_slot[e], k, buffer, load);
+          fjx += load.force_j.x();
+          fjy += load.force_j.y();
+          fjz += load.force_j.z();
+          tjx += load.torque_j.x();
+          tjy += load.torque_j.y();
+          tjz += load.torque_j.z();
+          tix += load.torque_i.x();
+          tiy += load.torque_i.y();
+          tiz += load.torque_i.z();
+        }
+      }
+      Vec3& Fj = F[j];
+      Fj.x() += fjx;
+      Fj.y() += fjy;
+      Fj.z() += fjz;
+      Vec3& Tj = T[j];
+      Tj.x() += tjx;
+      Tj.y() += tjy;
+      Tj.z() += tjz;
+      Vec3& Fi = F[i];
+      Fi.x() -= fjx;
+      Fi.y() -= fjy;
+      Fi.z() -= fjz;
+      Vec3& Ti = T[i];
+      Ti.x() += tix;
+      Ti.y() += tiy;
+      Ti.z() += tiz;
+    }
+    for (std::size_t i = b0; i < b1; ++i) {
+      const Vec3 xi = d.x[i];
+      const Vec3 vi = d.v[i];
+      const Vec3 wi = d.w[i];
+      const double ri = d.r[i];
+      Vec3 fi = Vec3::Zero();
+      Vec3 ti = Vec3::Zero();
+    // walls
+    const std::uint32_t w_end = d.wall_offset[i + 1];
+    int n_shell = 0;
+    Vec3 shell_point[max_shell];
+    std::uint32_t shell_set[max_shell];
+    for (std::uint32_t e = d.wall_offset[i]; e < w_end; ++e) {
+      const WallElementWorld& el = d.elements[d.wall_element[e]];
+      const WallSetState& s = d.sets[el.set];
+      Vec3 cp, n;
+      double dist;
+      wall_closest_point(el, s, xi, cp, n, dist);
+      const double delta = ri - dist;
+      bool skip = !(delta > 0.0);
+      if (!skip && el.kind != WallElementKind::plane) {
+        // a convex edge/vertex shared by two elements of one set: count the contact once
+        const double tol2 = 1e-18 * ri * ri;
+        for (int q = 0; q < n_shell; ++q)
+          if (shell_set[q] == el.set && (shell_point[q] - cp).squaredNorm() <= tol2) {
+            skip = true;
+            break;
+          }
+        if (!skip && n_shell < max_shell) {
+          shell_point[n_shell] = cp;
+          shell_set[n_shell] = el.set;
+          ++n_shell;
+        }
+      }
+      if (skip) {
+        if (d.wall_touch[e]) {
+          d.wall_touch[e] = 0;
+          d.wall_xi[e].setZero();
+        }
+        continue;
+      }
+      const double arm = dist > 0.0 ? dist : 0.0;
+      const Vec3 vw = s.surface_velocity(cp);
+      const Vec3 v_rel = vi - arm * wi.cross(n) - vw;
+      const ViscousForce vf = viscous_contact(n, delta, v_rel, std::sqrt(d.m[i]), s.coeffs, d.dt,
+                                              d.wall_touch[e] != 0, d.wall_xi[e]);
+      d.wall_touch[e] = 1;
+      const Vec3 f = vf.f_n * n + vf.f_t;  // on the particle
+      fi += f;
+      ti -= arm * n.cross(vf.f_t);
+      acc.wall_force[el.set] -= f;
+      acc.wall_torque[el.set] -= (cp - s.axis_point).cross(f);
+      acc.wall_power[el.set] += f.dot(vw);
+      ++acc.wall_count[el.set];
+    }
+      F[i] += fi;
+      T[i] += ti;
+    }
+  }
+}
+
+}  // namespace
+
+void World::contact_pass(double dt_increment) {
+  PassData d;
+  d.x = p_.x.data();
+  d.v = p_.v.data();
+  d.w = p_.omega.data();
+  d.r = p_.radius.data();
+  d.m = p_.mass.data();
+  d.sqrt_m_eff = pairs_.sqrt_m_eff.data();
+  d.pair_offset = pairs_.offset.data();
+  d.pair_j = pairs_.j.data();
+  d.pair_state = pairs_.state.data();
+  d.pair_slot = pairs_.law_slot.data();
+  d.pair_touch = pairs_.touching.data();
+  d.pair_xi = pairs_.xi.data();
+  d.wall_offset = wall_contacts_.offset.data();
+  d.wall_element = wall_contacts_.element.data();
+  d.wall_touch = wall_contacts_.touching.data();
+  d.wall_xi = wall_contacts_.xi.data();
+  d.elements = elements_.data();
+  d.sets = wall_state_.data();
+  d.pp = pp_coeffs_;
+  d.dt = dt_increment;
+  const int nt = threads_;
+  const std::size_t n_sets = wall_defs_.size();
+#pragma omp parallel num_threads(nt)
+  {
+    const int t = omp_get_thread_num();
+    const int nth = omp_get_num_threads();
+    for (int r = t; r < nt; r += nth) {
+      ThreadScratch& ts = thread_[static_cast<std::size_t>(r)];
+      std::fill(ts.wall_force.begin(), ts.wall_force.end(), Vec3::Zero());
+      std::fill(ts.wall_torque.begin(), ts.wall_torque.end(), Vec3::Zero());
+      std::fill(ts.wall_power.begin(), ts.wall_power.end(), 0.0);
+      std::fill(ts.wall_count.begin(), ts.wall_count.end(), 0U);
+      PassAccum acc;
+      acc.wall_force = ts.wall_force.data();
+      acc.wall_torque = ts.wall_torque.data();
+      acc.wall_power = ts.wall_power.data();
+      acc.wall_count = ts.wall_count.data();
+      const std::size_t need = kBlock * pairs_.max_per_particle;
+      if (ts.candidates.size() < need) {
+        ts.candidates.resize(need);
+        ts.candidate_owner.resize(need);
+        ts.geometry.resize(10 * need);
+      }
+      ContactScratch scratch(ts.geometry.data(), ts.candidates.size());
+      acc.scratch = &scratch;
+      acc.candidates = ts.candidates.data();
+      acc.candidate_owner = ts.candidate_owner.data();
+      NoBondedLaw bonded;
+      pass_range(d, pass_begin_[static_cast<std::size_t>(r)], pass_begin_[static_cast<std::size_t>(r) + 1],
+                 buffers_.force[static_cast<std::size_t>(r)].data(),
+                 buffers_.torque[static_cast<std::size_t>(r)].data(), acc, bonded, r);
+    }
+  }
+  // fixed-order reduction of the per-buffer results
+  for (std::size_t k = 0; k < n_sets; ++k) {
+    WallSetState& s = wall_state_[k];
+    s.force.setZero();
+    s.torque.setZero();
+    s.power = 0.0;
+    s.contacts = 0;
+  }
+  for (const ThreadScratch& ts : thread_) {
+    for (std::size_t k = 0; k < n_sets; ++k) {
+      WallSetState& s = wall_state_[k];
+      s.force += ts.wall_force[k];
+      s.torque += ts.wall_torque[k];
+      s.power += ts.wall_power[k];
+      s.contacts += ts.wall_count[k];
+    }
+  }
+}
+
+}  // namespace thixodem::dem

@@ -1,0 +1,270 @@
+#include "dem/neighbor_grid.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+
+namespace thixodem::dem {
+
+void CellGrid::configure(const Vec3& box_lo, const Vec3& box_hi, double min_cell,
+                         std::size_t max_cells) {
+  lo = box_lo;
+  hi = box_hi;
+  cell = min_cell;
+  const Vec3 ext = (hi - lo).cwiseMax(Vec3::Constant(min_cell));
+  for (;;) {
+    nx = std::max(1, static_cast<int>(std::floor(ext.x() / cell)));
+    ny = std::max(1, static_cast<int>(std::floor(ext.y() / cell)));
+    nz = std::max(1, static_cast<int>(std::floor(ext.z() / cell)));
+    if (cells() <= max_cells) break;
+    cell *= 1.25;
+  }
+  // stretch cells to cover the box exactly (each edge >= min_cell since n = floor(ext/cell))
+  cell = std::max({ext.x() / nx, ext.y() / ny, ext.z() / nz});
+}
+
+std::uint32_t CellGrid::cell_index(const Vec3& x) const {
+  auto idx = [this](double v, double l, int n) {
+    const double f = (v - l) / cell;
+    int k = f < 0.0 ? 0 : (f >= n ? n - 1 : static_cast<int>(f));
+    if (!(f == f)) k = 0;  // NaN: park it; the NaN check reports it
+    return k;
+  };
+  const int ix = idx(x.x(), lo.x(), nx), iy = idx(x.y(), lo.y(), ny), iz = idx(x.z(), lo.z(), nz);
+  return static_cast<std::uint32_t>((static_cast<std::size_t>(iz) * ny + iy) * nx + ix);
+}
+
+void CellGrid::bin(std::span<const Vec3> x) {
+  const std::size_t n = x.size(), nc = cells();
+  cell_of.resize(n);
+  cell_start.assign(nc + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    cell_of[i] = cell_index(x[i]);
+    ++cell_start[cell_of[i] + 1];
+  }
+  for (std::size_t c = 0; c < nc; ++c) cell_start[c + 1] += cell_start[c];
+  items.resize(n);
+  std::vector<std::uint32_t> fill(cell_start.begin(), cell_start.end() - 1);
+  for (std::size_t i = 0; i < n; ++i) items[fill[cell_of[i]]++] = static_cast<std::uint32_t>(i);
+}
+
+namespace {
+
+// Contiguous range of thread t out of nt over [0, n).
+inline void thread_range(std::size_t n, int t, int nt, std::size_t& b, std::size_t& e) {
+  b = n * static_cast<std::size_t>(t) / static_cast<std::size_t>(nt);
+  e = n * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(nt);
+}
+
+// Half of the 26 neighbour offsets: those after (0, 0, 0) in z-major lexicographic order.
+constexpr int kForwardStencil[13][3] = {{1, 0, 0},  {-1, 1, 0}, {0, 1, 0},  {1, 1, 0},  {-1, -1, 1},
+                                        {0, -1, 1}, {1, -1, 1}, {-1, 0, 1}, {0, 0, 1},  {1, 0, 1},
+                                        {-1, 1, 1}, {0, 1, 1},  {1, 1, 1}};
+
+// Finds partner `partner` among the entries of `owner` in an old CSR list.
+template <class IndexArray>
+inline std::int64_t find_entry(const std::vector<std::uint32_t>& offset, const IndexArray& col,
+                               std::uint32_t owner, std::uint32_t partner) {
+  if (owner + 1 >= offset.size()) return -1;
+  for (std::uint32_t e = offset[owner]; e < offset[owner + 1]; ++e)
+    if (col[e] == partner) return e;
+  return -1;
+}
+
+}  // namespace
+
+void build_pair_list(const Particles& p, const CellGrid& grid, double skin, const PairList& old,
+                     std::span<const std::uint32_t> old_index, PairList& out, int threads,
+                     BuildScratch& scratch, std::vector<LostPair>& lost) {
+  const std::size_t n = p.size();
+  const int nt = std::max(1, threads);
+  scratch.per_thread.resize(static_cast<std::size_t>(nt));
+  out.offset.assign(n + 1, 0);
+  const bool renumbered = !old_index.empty();
+  const bool have_old = old.offset.size() == (renumbered ? old_index.size() + 1 : n + 1) &&
+                        old.entries() > 0;
+
+  // Pass 1: candidates per particle, per thread (contiguous ranges: deterministic order).
+#pragma omp parallel num_threads(nt)
+  {
+    const int t = omp_get_thread_num();
+    const int nth = omp_get_num_threads();
+    for (int r = t; r < nt; r += nth) {
+      std::vector<std::uint32_t>& buf = scratch.per_thread[static_cast<std::size_t>(r)];
+      buf.clear();
+      std::size_t b, e;
+      thread_range(n, r, nt, b, e);
+      for (std::size_t i = b; i < e; ++i) {
+        const Vec3 xi = p.x[i];
+        const double ri = p.radius[i];
+        const std::int32_t ci = p.clump[i];
+        const std::uint32_t c = grid.cell_of[i];
+        const int ix = static_cast<int>(c % static_cast<std::uint32_t>(grid.nx));
+        const int iy = static_cast<int>((c / static_cast<std::uint32_t>(grid.nx)) %
+                                        static_cast<std::uint32_t>(grid.ny));
+        const int iz = static_cast<int>(c / static_cast<std::uint32_t>(grid.nx * grid.ny));
+        std::uint32_t count = 0;
+        auto scan = [&](std::size_t cc, bool same_cell) {
+          for (std::uint32_t k = grid.cell_start[cc]; k < grid.cell_start[cc + 1]; ++k) {
+            const std::uint32_t j = grid.items[k];
+            if (same_cell && j <= i) continue;
+            if (ci >= 0 && p.clump[j] == ci) continue;  // same clump: never a contact
+            const double reach = ri + p.radius[j] + skin;
+            if ((p.x[j] - xi).squaredNorm() < reach * reach) {
+              buf.push_back(j);
+              ++count;
+            }
+          }
+        };
+        // own cell (partners of higher index) + the 13 "forward" neighbour cells: each pair is
+        // found exactly once, by its owner
+        scan(c, true);
+        for (const auto& o : kForwardStencil) {
+          const int x = ix + o[0], y = iy + o[1], z = iz + o[2];
+          if (x < 0 || y < 0 || z < 0 || x >= grid.nx || y >= grid.ny || z >= grid.nz) continue;
+          scan((static_cast<std::size_t>(z) * grid.ny + y) * grid.nx + x, false);
+        }
+        out.offset[i + 1] = count;
+      }
+    }
+  }
+  for (std::size_t i = 0; i < n; ++i) out.offset[i + 1] += out.offset[i];
+  const std::size_t total = out.offset[n];
+  out.j.resize(total);
+  out.state.assign(total, PairState::dispersed);
+  out.touching.assign(total, 0);
+  out.xi.assign(total, Vec3::Zero());
+  out.law_slot.assign(total, -1);
+  out.sqrt_m_eff.resize(total);
+  out.max_per_particle = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    out.max_per_particle = std::max(out.max_per_particle, out.offset[i + 1] - out.offset[i]);
+  if (have_old) scratch.old_found.assign(old.entries(), 0);
+
+  // Pass 2: place the entries and carry history over from the old list.
+#pragma omp parallel num_threads(nt)
+  {
+    const int t = omp_get_thread_num();
+    const int nth = omp_get_num_threads();
+    for (int r = t; r < nt; r += nth) {
+      const std::vector<std::uint32_t>& buf = scratch.per_thread[static_cast<std::size_t>(r)];
+      std::size_t b, e;
+      thread_range(n, r, nt, b, e);
+      if (b < e) std::copy(buf.begin(), buf.end(), out.j.begin() + out.offset[b]);
+      for (std::size_t i = b; i < e; ++i)
+        for (std::uint32_t k = out.offset[i]; k < out.offset[i + 1]; ++k) {
+          const double mi = p.mass[i], mj = p.mass[out.j[k]];
+          out.sqrt_m_eff[k] = std::sqrt(mi * mj / (mi + mj));
+        }
+      if (!have_old) continue;
+      for (std::size_t i = b; i < e; ++i) {
+        const std::uint32_t oi = renumbered ? old_index[i] : static_cast<std::uint32_t>(i);
+        for (std::uint32_t k = out.offset[i]; k < out.offset[i + 1]; ++k) {
+          const std::uint32_t j = out.j[k];
+          const std::uint32_t oj = renumbered ? old_index[j] : j;
+          // the old owner is whichever of the two found the pair then
+          bool same_owner = true;
+          std::int64_t f = find_entry(old.offset, old.j, oi, oj);
+          if (f < 0) {
+            f = find_entry(old.offset, old.j, oj, oi);
+            same_owner = false;
+          }
+          if (f < 0) continue;
+          const auto fe = static_cast<std::size_t>(f);
+          scratch.old_found[fe] = 1;
+          out.state[k] = old.state[fe];
+          out.law_slot[k] = old.law_slot[fe];
+          out.touching[k] = old.touching[fe];
+          // ξ is "partner relative to owner"; the owner may have changed
+          out.xi[k] = same_owner ? old.xi[fe] : Vec3(-old.xi[fe]);
+        }
+      }
+    }
+  }
+
+  if (have_old) {
+    // pairs with a law state that fell out of reach: report them (the law decides)
+    std::vector<std::uint32_t> new_of_old;
+    if (renumbered) {
+      new_of_old.resize(old_index.size());
+      for (std::size_t k = 0; k < old_index.size(); ++k)
+        new_of_old[old_index[k]] = static_cast<std::uint32_t>(k);
+    }
+    const std::size_t n_old = old.offset.size() - 1;
+    for (std::size_t a = 0; a < n_old; ++a)
+      for (std::uint32_t e = old.offset[a]; e < old.offset[a + 1]; ++e)
+        if (!scratch.old_found[e] && (old.state[e] != PairState::dispersed || old.law_slot[e] >= 0)) {
+          const std::uint32_t na = renumbered ? new_of_old[a] : static_cast<std::uint32_t>(a);
+          const std::uint32_t nb = renumbered ? new_of_old[old.j[e]] : old.j[e];
+          lost.push_back({p.id[na], p.id[nb], old.state[e], old.law_slot[e]});
+        }
+  }
+}
+
+void build_wall_list(const Particles& p, const std::vector<WallElementWorld>& elements,
+                     const std::vector<WallSetState>& sets, double skin, const WallContactList& old,
+                     std::span<const std::uint32_t> old_index, WallContactList& out, int threads,
+                     BuildScratch& scratch) {
+  const std::size_t n = p.size();
+  const int nt = std::max(1, threads);
+  scratch.per_thread.resize(static_cast<std::size_t>(nt));
+  out.offset.assign(n + 1, 0);
+  const bool renumbered = !old_index.empty();
+  const bool have_old = old.offset.size() == (renumbered ? old_index.size() + 1 : n + 1) &&
+                        old.entries() > 0;
+  const auto n_el = static_cast<std::uint32_t>(elements.size());
+#pragma omp parallel num_threads(nt)
+  {
+    const int t = omp_get_thread_num();
+    const int nth = omp_get_num_threads();
+    for (int r = t; r < nt; r += nth) {
+      std::vector<std::uint32_t>& buf = scratch.per_thread[static_cast<std::size_t>(r)];
+      buf.clear();
+      std::size_t b, e;
+      thread_range(n, r, nt, b, e);
+      for (std::size_t i = b; i < e; ++i) {
+        std::uint32_t count = 0;
+        const double reach = p.radius[i] + skin;
+        for (std::uint32_t el = 0; el < n_el; ++el) {
+          Vec3 point, normal;
+          double dist;
+          wall_closest_point(elements[el], sets[elements[el].set], p.x[i], point, normal, dist);
+          if (dist < reach) {
+            buf.push_back(el);
+            ++count;
+          }
+        }
+        out.offset[i + 1] = count;
+      }
+    }
+  }
+  for (std::size_t i = 0; i < n; ++i) out.offset[i + 1] += out.offset[i];
+  const std::size_t total = out.offset[n];
+  out.element.resize(total);
+  out.touching.assign(total, 0);
+  out.xi.assign(total, Vec3::Zero());
+#pragma omp parallel num_threads(nt)
+  {
+    const int t = omp_get_thread_num();
+    const int nth = omp_get_num_threads();
+    for (int r = t; r < nt; r += nth) {
+      const std::vector<std::uint32_t>& buf = scratch.per_thread[static_cast<std::size_t>(r)];
+      std::size_t b, e;
+      thread_range(n, r, nt, b, e);
+      if (b < e) std::copy(buf.begin(), buf.end(), out.element.begin() + out.offset[b]);
+      if (!have_old) continue;
+      for (std::size_t i = b; i < e; ++i) {
+        const std::uint32_t oi = renumbered ? old_index[i] : static_cast<std::uint32_t>(i);
+        for (std::uint32_t k = out.offset[i]; k < out.offset[i + 1]; ++k) {
+          const std::int64_t f = find_entry(old.offset, old.element, oi, out.element[k]);
+          if (f < 0) continue;
+          out.touching[k] = old.touching[static_cast<std::size_t>(f)];
+          out.xi[k] = old.xi[static_cast<std::size_t>(f)];
+        }
+      }
+    }
+  }
+}
+
+}  // namespace thixodem::dem

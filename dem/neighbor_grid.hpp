@@ -1,0 +1,68 @@
+#pragma once
+// Linked-cell contact search with a Verlet skin.
+//
+// CellGrid bins particle centres into cubic cells no smaller than the largest pair cut-off
+// (2 r_max + skin), so every pair within reach lies in the same or one of the 26 neighbouring
+// cells. Binning is a stable counting sort (O(N)); the same sort gives the spatial order used to
+// renumber particles for cache locality (cell by cell, x fastest, then y, then z).
+// Centres outside the grid box are clamped into the border cells: that keeps the search
+// correct (clamping never separates two cells that were neighbours), only slower.
+//
+// build_pair_list / build_wall_list make the half pair list and the particle–wall candidate
+// list of dem/pair_list.hpp and carry each contact's history (touching flag, ξ, state,
+// law_slot) over from the previous lists, also across a renumbering. Cost O(N) per build,
+// parallel over particles (contiguous ranges, so the result does not depend on the thread
+// count at all).
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "dem/pair_list.hpp"
+#include "dem/particles.hpp"
+#include "dem/wall_state.hpp"
+
+namespace thixodem::dem {
+
+struct CellGrid {
+  Vec3 lo = Vec3::Zero();
+  Vec3 hi = Vec3::Zero();
+  double cell = 0.0;  // edge length, m
+  int nx = 1, ny = 1, nz = 1;
+  std::vector<std::uint32_t> cell_start;  // size cells()+1
+  std::vector<std::uint32_t> items;       // particle indices grouped by cell, ascending in a cell
+  std::vector<std::uint32_t> cell_of;     // cell of each particle
+
+  // Cells of edge >= min_cell covering [lo, hi]; the edge grows if more than max_cells would
+  // be needed (a huge, sparse domain).
+  void configure(const Vec3& box_lo, const Vec3& box_hi, double min_cell, std::size_t max_cells);
+  std::size_t cells() const {
+    return static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny) * static_cast<std::size_t>(nz);
+  }
+  std::uint32_t cell_index(const Vec3& x) const;
+  void bin(std::span<const Vec3> x);
+};
+
+// A pair whose PairState was not `dispersed` in the old list but that is no longer within
+// reach (the particles separated by more than the skin between two builds).
+struct LostPair {
+  std::uint32_t id_i, id_j;  // persistent ids
+  PairState state;
+  std::int32_t law_slot;
+};
+
+struct BuildScratch {
+  std::vector<std::vector<std::uint32_t>> per_thread;  // reused between builds
+  std::vector<std::uint8_t> old_found;
+};
+
+// `old_index` maps new index → index in `old` (empty: no renumbering since `old` was built).
+void build_pair_list(const Particles& p, const CellGrid& grid, double skin, const PairList& old,
+                     std::span<const std::uint32_t> old_index, PairList& out, int threads,
+                     BuildScratch& scratch, std::vector<LostPair>& lost);
+
+void build_wall_list(const Particles& p, const std::vector<WallElementWorld>& elements,
+                     const std::vector<WallSetState>& sets, double skin, const WallContactList& old,
+                     std::span<const std::uint32_t> old_index, WallContactList& out, int threads,
+                     BuildScratch& scratch);
+
+}  // namespace thixodem::dem

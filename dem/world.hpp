@@ -1,0 +1,212 @@
+#pragma once
+// The DEM world: particles, walls, the contact lists, and the time loop (the "driver" of
+// MercuryDPM's split: species = dem/contact_params.hpp + dem/contact_law_viscous.hpp,
+// particles = dem/particles.hpp, walls = dem/walls.hpp, search = dem/neighbor_grid.hpp).
+//
+// Life cycle:  World w(config, pp, pw);  w.add_particle(...) / w.add_wall_set(...) ...;
+//              w.initialize();   // validates (SetupError), chooses Δt, builds lists
+//              w.advance(steps); // or step() one at a time; diagnostics between steps
+//
+// Threads: OpenMP over particles (config.threads, 0 = OMP default). The contact pass uses a half
+// neighbour list with one force buffer per thread reduced in thread order, so a run is
+// bit-identical for a fixed thread count and differs between thread counts only by the order
+// of floating-point sums (rounding).
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "dem/contact_law_viscous.hpp"
+#include "dem/contact_params.hpp"
+#include "dem/errors.hpp"
+#include "dem/neighbor_grid.hpp"
+#include "dem/pair_list.hpp"
+#include "dem/particles.hpp"
+#include "dem/step_extension.hpp"
+#include "dem/timestep.hpp"
+#include "dem/wall_state.hpp"
+#include "dem/walls.hpp"
+
+namespace thixodem::dem {
+
+struct WorldConfig {
+  Vec3 gravity = Vec3(0.0, 0.0, -9.81);  // m/s²
+  double dt_s = 0.0;       // requested step; 0 = dt_safety × critical step
+  double dt_safety = 0.2;  // fraction of the critical step used when dt_s = 0
+  double skin_m = 0.0;     // Verlet skin; 0 = half the smallest radius
+  std::uint64_t reorder_interval_steps = 1000;  // renumber in cell order at most this often
+  int threads = 0;                              // 0 = omp_get_max_threads()
+  double overlap_tolerance = 1e-3;  // initial overlap allowed, as a fraction of the smaller radius
+  std::optional<Vec3> domain_min;   // box of the cell grid; default: walls + particles + margin
+  std::optional<Vec3> domain_max;
+  bool refuse_unstable_dt = true;   // false only to probe the stability limit in tests
+};
+
+struct TimeStepInfo {
+  double dt_s = 0.0;
+  double dt_crit_s = 0.0;
+  double ratio = 0.0;  // dt / dt_crit
+  bool automatic = false;
+  std::string limited_by;
+};
+
+// Contacts at the current state (computed on demand from the lists' touching flags and the
+// positions: O(list entries), so the hot loop carries no bookkeeping for it).
+struct ContactStats {
+  std::uint64_t particle_particle = 0;
+  std::uint64_t particle_wall = 0;
+  double max_overlap_ratio = 0.0;  // max δ / min(r_i, r_j) (walls: δ / r)
+};
+
+struct EnergyReport {
+  double kinetic_translational = 0.0;  // Σ ½ m v², J
+  double kinetic_rotational = 0.0;     // Σ ½ I ω², J
+  double gravitational = 0.0;          // −Σ m g·x, J (zero at the origin)
+  double elastic = 0.0;                // Σ contacts ½ k_n δ² + ½ k_s |ξ|², J
+  double total() const {
+    return kinetic_translational + kinetic_rotational + gravitational + elastic;
+  }
+};
+
+// A touching particle pair, as the coupling layer sees it.
+struct ContactInfo {
+  std::uint32_t i = 0, j = 0;        // current indices: list owner i, partner j (n from i to j)
+  std::uint32_t id_i = 0, id_j = 0;  // persistent ids
+  PairState state = PairState::dispersed;
+  std::int32_t law_slot = -1;
+  double overlap = 0.0;          // δ, m
+  Vec3 normal = Vec3::Zero();    // unit, i → j
+  Vec3 point = Vec3::Zero();     // contact point, m
+  double spring_normal = 0.0;    // k_n δ, N (elastic part of the normal force)
+  Vec3 spring_tangential = Vec3::Zero();  // −k_s ξ on j, N
+};
+
+struct WallContactInfo {
+  std::uint32_t particle = 0, id = 0;
+  std::uint32_t wall_set = 0, element = 0;
+  double overlap = 0.0;
+  Vec3 normal = Vec3::Zero();  // wall → particle
+  Vec3 point = Vec3::Zero();
+};
+
+class World {
+ public:
+  World(WorldConfig config, ContactParams particle_particle, ContactParams particle_wall);
+
+  // ---- building (before initialize) ----
+  std::size_t add_particle(const Vec3& x, double radius, double density,
+                           const Vec3& v = Vec3::Zero(), const Vec3& omega = Vec3::Zero());
+  std::size_t add_wall_set(WallSet set);
+  void add_extension(StepExtension* extension);  // not owned; must outlive the world's use
+  // Validates everything (SetupError with a clear message), chooses and checks Δt, sets up the
+  // grid, renumbers particles in cell order, builds the lists and evaluates the forces at t = 0.
+  void initialize();
+  bool initialized() const { return initialized_; }
+
+  // ---- time loop ----
+  void step();
+  void advance(std::uint64_t steps);
+
+  // ---- state ----
+  double time_s() const { return t_; }
+  std::uint64_t step_count() const { return step_; }
+  double dt_s() const { return dt_.dt_s; }
+  const TimeStepInfo& time_step() const { return dt_; }
+  const WorldConfig& config() const { return config_; }
+  double skin_m() const { return skin_; }
+  int threads() const { return threads_; }
+  const ContactParams& particle_params() const { return pp_; }
+  const ContactParams& wall_params() const { return pw_; }
+  const Particles& particles() const { return p_; }
+  Particles& particles() { return p_; }  // extensions write member states through this
+  std::size_t wall_set_count() const { return wall_defs_.size(); }
+  const WallSet& wall_set(std::size_t k) const { return wall_defs_.at(k); }
+  const WallSetState& wall_state(std::size_t k) const { return wall_state_.at(k); }
+  std::optional<std::size_t> find_wall_set(const std::string& name) const;
+  const PairList& pair_list() const { return pairs_; }
+  const WallContactList& wall_list() const { return wall_contacts_; }
+  const std::vector<WallElementWorld>& wall_elements() const { return elements_; }
+  ContactStats contact_stats() const;
+  EnergyReport energies() const;
+  double wall_work() const;  // J done by all walls on the particles since t = 0
+  std::uint64_t rebuild_count() const { return rebuilds_; }
+  std::uint64_t reorder_count() const { return reorders_; }
+  const CellGrid& grid() const { return grid_; }
+
+  // ---- the API of the coupling layer and of bonds/clumps ----
+  std::uint32_t index_of(std::uint32_t id) const { return index_of_id_.at(id); }
+  void set_class(std::size_t index, ParticleClass c);
+  // Puts a particle into clump `clump` (−1 = free). Pairs inside one clump are dropped from the
+  // lists at the next rebuild (requested here); members are moved by an extension.
+  void set_clump(std::size_t index, std::int32_t clump);
+  // State of the listed pair (i, j) (any order); dispersed when the pair is not listed.
+  PairState pair_state(std::size_t i, std::size_t j) const;
+  std::int32_t pair_law_slot(std::size_t i, std::size_t j) const;
+  // Sets the state (and law slot) of the listed pair; false when (i, j) is not in the list
+  // (then they are not within reach and cannot be bonded).
+  bool set_pair_state(std::size_t i, std::size_t j, PairState state, std::int32_t law_slot = -1);
+  std::vector<ContactInfo> contacts() const;          // touching pairs, now
+  std::vector<WallContactInfo> wall_contacts() const;  // touching particle–wall pairs, now
+  const std::vector<LostPair>& lost_pairs() const { return lost_; }  // at the last rebuild
+  void request_rebuild() { rebuild_requested_ = true; }
+  // Replace a wall set's prescribed motion from now on (the angle keeps accumulating).
+  void set_wall_angular_speed(std::size_t set, double omega_rad_s);
+  void set_wall_velocity(std::size_t set, const Vec3& velocity_m_s);
+  // Multi-line description of a particle and its contacts (used by the NaN diagnostic).
+  std::string describe_particle(std::size_t index) const;
+  // Whether particle `index` is on the allowed side of every wall set that contains particles.
+  bool contained(std::size_t index, std::string* which_wall = nullptr) const;
+
+ private:
+  void validate() const;
+  void choose_time_step();
+  void setup_domain();
+  void update_walls(double t_begin, double dt);
+  void refresh_wall_geometry();
+  void rebuild_lists(bool allow_reorder);
+  void contact_pass(double dt_increment);
+  void reduce_and_kick(bool kick);
+  void check_finite() const;
+  void first_half_and_drift();
+
+  WorldConfig config_;
+  ContactParams pp_, pw_;
+  ViscousCoefficients pp_coeffs_;
+  Particles p_;
+  std::vector<WallSet> wall_defs_;
+  std::vector<WallSetState> wall_state_;
+  std::vector<WallElementWorld> elements_;
+  std::vector<StepExtension*> extensions_;
+  PairList pairs_, pairs_old_;
+  WallContactList wall_contacts_, wall_contacts_old_;
+  CellGrid grid_;
+  BuildScratch scratch_;
+  std::vector<LostPair> lost_;
+  std::vector<Vec3> x_at_build_;
+  std::vector<std::uint32_t> index_of_id_;
+  std::vector<std::uint32_t> pass_begin_;  // contact pass: particle ranges, one per thread
+  ForceBuffers buffers_;
+  struct alignas(64) ThreadScratch {
+    double max_disp2 = 0.0;
+    bool bad = false;
+    std::vector<Vec3> wall_force, wall_torque;
+    std::vector<double> wall_power;
+    std::vector<std::uint32_t> wall_count;
+    std::vector<std::uint32_t> candidates, candidate_owner;
+    std::vector<double> geometry;
+  };
+  std::vector<ThreadScratch> thread_;
+  TimeStepInfo dt_;
+  double skin_ = 0.0;
+  int threads_ = 1;
+  double t_ = 0.0;
+  std::uint64_t step_ = 0;
+  std::uint64_t last_reorder_step_ = 0;
+  std::uint64_t rebuilds_ = 0, reorders_ = 0;
+  double max_disp_ = 0.0;
+  bool initialized_ = false;
+  bool rebuild_requested_ = false;
+};
+
+}  // namespace thixodem::dem

@@ -1,0 +1,78 @@
+// Rebuilding the contact lists: escape check, binning, the periodic renumbering in cell order
+// (cache locality: particles that are neighbours in space become neighbours in memory, so the
+// gathers of the contact pass hit cache lines already loaded), the new lists with their history
+// carried over, and the load-balanced ranges of the contact pass.
+#include <cstdio>
+#include <numeric>
+
+#include "dem/world.hpp"
+
+namespace thixodem::dem {
+namespace {
+std::string g(double x) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.6g", x);
+  return b;
+}
+}  // namespace
+
+void World::rebuild_lists(bool allow_reorder) {
+  const std::size_t n = p_.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec3& x = p_.x[i];
+    if ((x.array() < grid_.lo.array()).any() || (x.array() > grid_.hi.array()).any()) {
+      // NaN positions fail every comparison and are caught by the finite check instead
+      throw SimulationError("particle " + std::to_string(p_.id[i]) + " left the domain box at step " +
+                                std::to_string(step_) + " (t = " + g(t_) + " s): x = (" + g(x.x()) +
+                                ", " + g(x.y()) + ", " + g(x.z()) + ") m; box (" + g(grid_.lo.x()) +
+                                ", " + g(grid_.lo.y()) + ", " + g(grid_.lo.z()) + ") .. (" +
+                                g(grid_.hi.x()) + ", " + g(grid_.hi.y()) + ", " + g(grid_.hi.z()) +
+                                ") m — an unstable step or a missing wall",
+                            step_, p_.id[i], describe_particle(i));
+    }
+  }
+  grid_.bin(p_.x);
+  std::vector<std::uint32_t> old_index;
+  const bool first = rebuilds_ == 0;
+  if (allow_reorder && (first || step_ - last_reorder_step_ >= config_.reorder_interval_steps)) {
+    bool identity = true;
+    for (std::size_t k = 0; k < n && identity; ++k) identity = grid_.items[k] == k;
+    last_reorder_step_ = step_;
+    if (!identity) {
+      old_index = grid_.items;
+      p_.permute(old_index);
+      for (std::size_t i = 0; i < n; ++i) index_of_id_[p_.id[i]] = static_cast<std::uint32_t>(i);
+      for (StepExtension* e : extensions_) e->on_reorder(old_index);
+      grid_.bin(p_.x);
+      ++reorders_;
+    }
+  }
+  std::swap(pairs_, pairs_old_);
+  std::swap(wall_contacts_, wall_contacts_old_);
+  lost_.clear();
+  build_pair_list(p_, grid_, skin_, pairs_old_, old_index, pairs_, threads_, scratch_, lost_);
+  build_wall_list(p_, elements_, wall_state_, skin_, wall_contacts_old_, old_index, wall_contacts_,
+                  threads_, scratch_);
+  x_at_build_ = p_.x;
+  for (auto& s : wall_state_) {
+    s.offset_at_build = s.offset;
+    s.angle_at_build = s.angle;
+  }
+  // balance the contact pass: cost ~ 1 per particle + 1 per pair entry + 2 per wall entry
+  pass_begin_.assign(static_cast<std::size_t>(threads_) + 1, static_cast<std::uint32_t>(n));
+  pass_begin_[0] = 0;
+  const double total = static_cast<double>(n) + static_cast<double>(pairs_.entries()) +
+                       2.0 * static_cast<double>(wall_contacts_.entries());
+  double acc = 0.0;
+  int t = 1;
+  for (std::size_t i = 0; i < n && t < threads_; ++i) {
+    acc += 1.0 + (pairs_.offset[i + 1] - pairs_.offset[i]) +
+           2.0 * (wall_contacts_.offset[i + 1] - wall_contacts_.offset[i]);
+    while (t < threads_ && acc >= total * t / threads_) pass_begin_[static_cast<std::size_t>(t++)] =
+        static_cast<std::uint32_t>(i + 1);
+  }
+  rebuild_requested_ = false;
+  ++rebuilds_;
+}
+
+}  // namespace thixodem::dem

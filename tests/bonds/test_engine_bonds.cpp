@@ -1,0 +1,416 @@
+// The bond network inside the engine (dem/bond_network.hpp with dem/world.hpp): tension and
+// shear breaks at the strengths, the fallback to the viscous contact, the bonded oscillator,
+// the bookkeeping of the pair list through breaks, deletions and renumberings.
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "bond_test_support.hpp"
+#include "engine_test_support.hpp"
+
+using namespace thixodem::dem;
+using engine_test::bench_contact;
+using engine_test::KinematicDriver;
+using engine_test::quiet_config;
+
+namespace {
+
+constexpr double r_i = 1.5e-3, r_j = 2.0e-3;  // m (R̄ = l·min = 0.75 mm)
+
+// Two spheres along the oblique normal n with a gap g between their surfaces.
+void add_pair(World& w, double gap, const Vec3& n) {
+  const Vec3 x0(0.01, 0.01, 0.01);
+  w.add_particle(x0, r_i, 2897.0);
+  w.add_particle(x0 + (r_i + r_j + gap) * n, r_j, 2897.0);
+}
+
+Vec3 pair_normal(const World& w) {
+  const Particles& p = w.particles();
+  return (p.x[w.index_of(1)] - p.x[w.index_of(0)]).normalized();
+}
+double pair_distance(const World& w) {
+  const Particles& p = w.particles();
+  return (p.x[w.index_of(1)] - p.x[w.index_of(0)]).norm();
+}
+
+// Checks that every bond's pair is marked bonded with its slot, that the number of bonded list
+// entries equals the number of bonds, and the per-particle counts and classes.
+void check_bookkeeping(const World& w, const BondNetwork& net) {
+  const auto bonds = net.bonds();
+  for (std::size_t s = 0; s < bonds.size(); ++s) {
+    REQUIRE(w.pair_state(bonds[s].i, bonds[s].j) == PairState::bonded);
+    REQUIRE(w.pair_law_slot(bonds[s].i, bonds[s].j) == static_cast<std::int32_t>(s));
+  }
+  const PairList& l = w.pair_list();
+  std::size_t bonded_entries = 0;
+  for (std::size_t e = 0; e < l.entries(); ++e) bonded_entries += l.state[e] == PairState::bonded;
+  REQUIRE(bonded_entries == bonds.size());
+  const Particles& p = w.particles();
+  std::vector<std::uint32_t> count(p.size(), 0);
+  for (const BondState& b : bonds) {
+    ++count[b.i];
+    ++count[b.j];
+  }
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    REQUIRE(net.bond_count(i) == count[i]);
+    if (p.clump[i] < 0)
+      REQUIRE((p.class_id[i] == static_cast<std::uint8_t>(ParticleClass::flocculated)) ==
+              (count[i] > 0));
+  }
+}
+
+}  // namespace
+
+TEST_CASE("engine: bonded pair under slow tension follows F = k_n stretch, breaks at sigma_c, then behaves as unbonded") {
+  const BondLaw law = bond_test::series1_law();
+  const Vec3 n = bond_test::oblique_normal();
+  World w(quiet_config(1e-5), bench_contact(), bench_contact());
+  add_pair(w, 1e-8, n);  // not touching: only the bond acts in tension
+  BondNetwork net(law);
+  KinematicDriver drive;
+  w.add_extension(&net);
+  w.add_extension(&drive);
+  w.initialize();
+  const std::vector<IdPair> pair{{0, 1}};
+  REQUIRE(net.create_bonds(w, pair).created == 1);
+  check_bookkeeping(w, net);
+
+  const BondGeometry g = bond_geometry(r_i, r_j, law.radius_coefficient);
+  const double s_c = law.sigma_c * g.area / law.k_n;  // stretch at σ = σ_c in pure tension
+  const double du = s_c / 2000.0;                     // per step: slow tension
+  const double v0 = du / w.dt_s();
+  drive.drive(w, 0, -0.5 * v0 * n);
+  drive.drive(w, 1, 0.5 * v0 * n);
+  const double d0 = pair_distance(w);
+
+  double worst = 0.0;
+  std::uint64_t k_break = 0;
+  double stretch_at_break = 0.0;
+  for (std::uint64_t k = 1; k <= 2100 && k_break == 0; ++k) {
+    w.step();
+    const double stretch = pair_distance(w) - d0;
+    if (net.size() == 0) {
+      k_break = k;
+      stretch_at_break = stretch;
+      break;
+    }
+    const Vec3 F_j = w.particles().force[w.index_of(1)];
+    const Vec3 F_i = w.particles().force[w.index_of(0)];
+    worst = std::max(worst, (F_j + law.k_n * stretch * n).norm() / (law.k_n * s_c));
+    REQUIRE((F_i + F_j).norm() <= 1e-15);
+  }
+  INFO("max |F - (-k_n stretch n)| / F_c = " << worst);
+  CHECK(worst < 1e-9);
+  REQUIRE(k_break > 0);
+  // The break happens in the first step whose stretch reaches s_c (one step = 5e-4 s_c).
+  const double overshoot = (stretch_at_break - s_c) / s_c;
+  INFO("break at step " << k_break << ", stretch / s_c - 1 = " << overshoot);
+  CHECK(overshoot >= -1e-9);
+  CHECK(overshoot < du / s_c + 1e-9);
+  REQUIRE(net.break_log().size() == 1);
+  const BondEndRecord& rec = net.break_log()[0];
+  CHECK(rec.cause == BondEnd::tensile);
+  CHECK(rec.sigma_ratio >= 1.0);
+  CHECK(rec.sigma_ratio < 1.0 + du / s_c + 1e-9);
+  CHECK(rec.tau_ratio < 1e-6);
+  CHECK(rec.t_s == Approx(static_cast<double>(k_break) * w.dt_s()).epsilon(1e-12));
+  CHECK(std::min(rec.id_i, rec.id_j) == 0);
+  CHECK(std::max(rec.id_i, rec.id_j) == 1);
+  // fallback: dispersed pair, dispersed particles
+  CHECK(w.pair_state(w.index_of(0), w.index_of(1)) == PairState::dispersed);
+  CHECK(w.particles().class_id[w.index_of(0)] == static_cast<std::uint8_t>(ParticleClass::dispersed));
+
+  // Pulled further: no force at all (no tension without the bond).
+  for (int k = 0; k < 100; ++k) {
+    w.step();
+    CHECK(w.particles().force[w.index_of(1)].norm() == 0.0);
+  }
+  // Pushed together: the viscous damping contact, f_n = k_n δ + c_n v (v = approach speed).
+  const double v_app = 0.01;
+  drive.drive(w, 0, 0.5 * v_app * n);
+  drive.drive(w, 1, -0.5 * v_app * n);
+  const ContactParams c = bench_contact();
+  const double m_i = w.particles().mass[w.index_of(0)], m_j = w.particles().mass[w.index_of(1)];
+  const double c_n = 2.0 * c.C_n * std::sqrt(m_i * m_j / (m_i + m_j) * c.k_n);
+  int touching_steps = 0;
+  double worst_contact = 0.0;
+  for (int k = 0; k < 600; ++k) {
+    w.step();
+    const double delta = r_i + r_j - pair_distance(w);
+    const Vec3 F_j = w.particles().force[w.index_of(1)];
+    if (delta > 0.0) {
+      ++touching_steps;
+      const double expected = c.k_n * delta + c_n * v_app;
+      worst_contact = std::max(worst_contact, std::abs(F_j.dot(pair_normal(w)) - expected) / expected);
+    } else {
+      CHECK(F_j.norm() == 0.0);
+    }
+  }
+  INFO("contact steps " << touching_steps << ", worst relative error " << worst_contact);
+  CHECK(touching_steps > 100);
+  CHECK(worst_contact < 1e-9);
+  CHECK(net.size() == 0);
+  CHECK(net.break_log().size() == 1);
+}
+
+TEST_CASE("engine: bonded pair in pure shear follows F_s = k_s slip and breaks at tau_c") {
+  const BondLaw law = bond_test::series1_law();
+  const Vec3 n = bond_test::oblique_normal();
+  const Vec3 t = bond_test::perpendicular_to(n);
+  World w(quiet_config(1e-5), bench_contact(), bench_contact());
+  add_pair(w, 1e-8, n);
+  BondNetwork net(law);
+  KinematicDriver drive;
+  w.add_extension(&net);
+  w.add_extension(&drive);
+  w.initialize();
+  const std::vector<IdPair> pair{{1, 0}};  // given in the other order: n then points 1 → 0
+  REQUIRE(net.create_bonds(w, pair).created == 1);
+  REQUIRE(net.bonds()[0].i == w.index_of(1));
+
+  const BondGeometry g = bond_geometry(r_i, r_j, law.radius_coefficient);
+  const double u_c = law.tau_c * g.area / law.k_s;  // slip at τ = τ_c
+  const double du = u_c / 1000.0;
+  const Vec3 x_j0 = w.particles().x[w.index_of(1)];
+  drive.drive(w, 0, Vec3::Zero());
+  drive.drive(w, 1, (du / w.dt_s()) * t);
+
+  double worst_force = 0.0, worst_torque = 0.0;
+  double slip_at_break = 0.0;
+  for (int k = 1; k <= 1100; ++k) {
+    w.step();
+    const Vec3 x_j = w.particles().x[w.index_of(1)];
+    const double slip = (x_j - x_j0).dot(t);
+    if (net.size() == 0) {
+      slip_at_break = slip;
+      break;
+    }
+    const Vec3 F_j = w.particles().force[w.index_of(1)];
+    worst_force = std::max(worst_force, (F_j + law.k_s * slip * t).norm() / (law.k_s * u_c));
+    // shear-lever torque on j about its centre: (−arm_j n) × F_s, arm_j = r_j + gap/2
+    const Vec3 n_now = pair_normal(w);
+    const double arm_j = r_j - 0.5 * (r_i + r_j - pair_distance(w));
+    const Vec3 T_expected = (-arm_j * n_now).cross(F_j);
+    worst_torque = std::max(worst_torque, (w.particles().torque[w.index_of(1)] - T_expected).norm() /
+                                              (r_j * law.k_s * u_c));
+  }
+  INFO("force error " << worst_force << ", torque error " << worst_torque);
+  // the stored F_s turns with the contact plane, which tilts by slip/d (≤ 2.8e-5 rad here)
+  CHECK(worst_force < 1.2 * u_c / (r_i + r_j));
+  CHECK(worst_torque < 1e-6);
+  REQUIRE(net.break_log().size() == 1);
+  const BondEndRecord& rec = net.break_log()[0];
+  CHECK(rec.cause == BondEnd::shear);
+  CHECK(rec.tau_ratio >= 1.0);
+  CHECK(rec.tau_ratio < 1.0 + du / u_c + 1e-6);
+  CHECK(rec.sigma_ratio < 1e-3);
+  CHECK((slip_at_break - u_c) / u_c < du / u_c + 1e-6);
+  CHECK(rec.id_i == 1);
+  // afterwards: nothing holds the pair (gap: no contact either)
+  w.step();
+  CHECK(w.particles().force[w.index_of(1)].norm() == 0.0);
+}
+
+TEST_CASE("engine: bonded two-particle oscillator has the analytic normal and twisting frequencies") {
+  BondLaw law = bond_test::series1_law();
+  law.sigma_c = law.tau_c = std::numeric_limits<double>::infinity();  // amplitude > break stretch
+  const Vec3 n = bond_test::oblique_normal();
+  const double m_i = engine_test::sphere_mass(r_i), m_j = engine_test::sphere_mass(r_j);
+  const double m_eff = m_i * m_j / (m_i + m_j);
+  const double I_i = 0.4 * m_i * r_i * r_i, I_j = 0.4 * m_j * r_j * r_j;
+  const double R = law.radius_coefficient * r_i;
+  const double K_t = 0.5 * law.k_s * R * R;
+  struct Mode {
+    const char* name;
+    double omega;
+  };
+  for (const Mode mode : {Mode{"normal", std::sqrt(law.k_n / m_eff)},
+                          Mode{"twisting", std::sqrt(K_t * (1.0 / I_i + 1.0 / I_j))}}) {
+    const bool normal = std::string(mode.name) == "normal";
+    const double T = 2.0 * std::numbers::pi / mode.omega;
+    const double dt = T / 200.0;
+    World w(quiet_config(dt), bench_contact(), bench_contact());
+    // 20 µm gap: the 1 µm oscillation never touches, the bond sits mid-gap
+    const Vec3 x0(0.01, 0.01, 0.01);
+    const double amp = 1e-6;  // m (normal) — or the same contact-point arc for twisting
+    if (normal) {
+      const double u0 = amp * mode.omega;  // relative speed
+      w.add_particle(x0, r_i, 2897.0, -(m_j / (m_i + m_j)) * u0 * n);
+      w.add_particle(x0 + (r_i + r_j + 2e-5) * n, r_j, 2897.0, (m_i / (m_i + m_j)) * u0 * n);
+    } else {
+      const double w0 = amp / r_i * mode.omega;  // relative spin, zero total angular momentum
+      w.add_particle(x0, r_i, 2897.0, Vec3::Zero(), -(I_j / (I_i + I_j)) * w0 * n);
+      w.add_particle(x0 + (r_i + r_j + 2e-5) * n, r_j, 2897.0, Vec3::Zero(),
+                     (I_i / (I_i + I_j)) * w0 * n);
+    }
+    BondNetwork net(law);
+    w.add_extension(&net);
+    w.initialize();
+    const std::vector<IdPair> pair{{0, 1}};
+    REQUIRE(net.create_bonds(w, pair).created == 1);
+    auto relative_rate = [&]() {
+      const Particles& p = w.particles();
+      const std::uint32_t a = w.index_of(0), b = w.index_of(1);
+      return normal ? (p.v[b] - p.v[a]).dot(n) : (p.omega[b] - p.omega[a]).dot(n);
+    };
+    // zero crossings of the relative rate, linearly interpolated
+    std::vector<double> crossings;
+    double prev = relative_rate(), t_prev = 0.0;
+    for (int k = 0; k < 2100; ++k) {
+      w.step();
+      const double now = relative_rate();
+      if ((prev > 0.0) != (now > 0.0))
+        crossings.push_back(t_prev + (w.time_s() - t_prev) * prev / (prev - now));
+      prev = now;
+      t_prev = w.time_s();
+      REQUIRE(w.pair_state(w.index_of(0), w.index_of(1)) == PairState::bonded);
+    }
+    REQUIRE(crossings.size() >= 20);
+    const std::size_t periods = (crossings.size() - 1) / 2;
+    const double T_num = (crossings[2 * periods] - crossings[0]) / static_cast<double>(periods);
+    const double T_verlet = 2.0 * std::numbers::pi / ((2.0 / dt) * std::asin(mode.omega * dt / 2.0));
+    INFO(mode.name << ": T_num/T - 1 = " << T_num / T - 1.0 << ", Verlet dispersion "
+                   << T_verlet / T - 1.0);
+    CHECK(std::abs(T_num / T - 1.0) < 1e-4);           // (ω dt)²/24 = 4.1e-5 at 200 steps/period
+    CHECK(std::abs(T_num / T_verlet - 1.0) < 1e-5);    // and exactly velocity Verlet's dispersion
+    CHECK(net.break_log().empty());
+  }
+}
+
+TEST_CASE("engine: bond critical time step includes the contact springs in parallel") {
+  const BondLaw law = bond_test::series1_law();
+  const Vec3 n = bond_test::oblique_normal();
+  World w(quiet_config(1e-5), bench_contact(), bench_contact());
+  add_pair(w, 0.0, n);
+  BondNetwork net(law);
+  w.add_extension(&net);
+  w.initialize();
+  CHECK(std::isinf(net.critical_time_step(w)));  // no bond yet: no limit
+  const std::vector<IdPair> pair{{0, 1}};
+  REQUIRE(net.create_bonds(w, pair).created == 1);
+  // the three blocks of docs/BONDS_CLUMPS.md §1.6, with the contact's k_n = 1200, k_s = 200 N/m
+  const ContactParams c = bench_contact();
+  const double m_i = engine_test::sphere_mass(r_i), m_j = engine_test::sphere_mass(r_j);
+  const double I_i = 0.4 * m_i * r_i * r_i, I_j = 0.4 * m_j * r_j * r_j;
+  const double R = 0.5 * r_i;
+  const double inv_m = 1 / m_i + 1 / m_j, inv_I = 1 / I_i + 1 / I_j;
+  const double w2 = std::max({(law.k_n + c.k_n) * inv_m, 0.5 * law.k_s * R * R * inv_I,
+                              (law.k_s + c.k_s) * (inv_m + r_i * r_i / I_i + r_j * r_j / I_j) +
+                                  0.25 * law.k_n * R * R * inv_I});
+  const double expected = 2.0 / std::sqrt(w2) * (std::sqrt(1 + c.C_n * c.C_n) - c.C_n);
+  CHECK(net.critical_time_step(w) == Approx(expected).epsilon(1e-12));
+  CHECK(net.time_step_ratio(w) == Approx(1e-5 / expected).epsilon(1e-12));
+  // stiffening (Eqs 16-17) lowers it
+  net.set_bond_stiffness(4966.0, 1705.0);
+  CHECK(net.critical_time_step(w) < expected);
+}
+
+TEST_CASE("engine: bond creation refuses unknown, identical, clumped, already bonded and unlisted pairs") {
+  const BondLaw law = bond_test::series1_law();
+  World w(quiet_config(1e-5), bench_contact(), bench_contact());
+  w.add_particle(Vec3(0.010, 0.01, 0.01), 1.5e-3, 2897.0);
+  w.add_particle(Vec3(0.013, 0.01, 0.01), 1.5e-3, 2897.0);  // touching 0
+  w.add_particle(Vec3(0.016, 0.01, 0.01), 1.5e-3, 2897.0);  // touching 1
+  w.add_particle(Vec3(0.030, 0.01, 0.01), 1.5e-3, 2897.0);  // far from all
+  BondNetwork net(law);
+  ClumpSystem clumps;
+  w.add_extension(&net);
+  w.add_extension(&clumps);
+  w.initialize();
+  const std::vector<std::uint32_t> members{1, 2};
+  clumps.merge(w, members);
+  const std::vector<IdPair> pairs{{0, 1}, {1, 0}, {0, 0}, {0, 99}, {1, 2}, {0, 3}};
+  const BondCreation r = net.create_bonds(w, pairs);
+  CHECK(r.created == 1);
+  REQUIRE(r.refused.size() == 5);
+  CHECK(r.refused[0].why == BondRefusal::already_bonded);
+  CHECK(r.refused[1].why == BondRefusal::same_particle);
+  CHECK(r.refused[2].why == BondRefusal::unknown_particle);
+  CHECK(r.refused[3].why == BondRefusal::same_clump);
+  CHECK(r.refused[4].why == BondRefusal::not_listed);
+  // the member stays "clumped" although bonded
+  CHECK(w.particles().class_id[w.index_of(1)] == static_cast<std::uint8_t>(ParticleClass::clumped));
+  CHECK(w.particles().class_id[w.index_of(0)] == static_cast<std::uint8_t>(ParticleClass::flocculated));
+}
+
+TEST_CASE("engine: deleting bonds and changing stiffness keep the pair list and the stored loads consistent") {
+  World w(engine_test::pile_config(1), bench_contact(), bench_contact());
+  engine_test::add_box_pile(w, 120, 7);
+  BondNetwork net(bond_test::series1_law());
+  w.add_extension(&net);
+  w.initialize();
+  w.advance(10000);  // settle (0.5 s: the bed is quiet, bonds then survive their first steps)
+  const std::size_t created = bond_all_touching_pairs(w, net);
+  REQUIRE(created > 100);
+  check_bookkeeping(w, net);
+  w.advance(50);
+  // stiffness change keeps every stored load (default policy)
+  std::vector<double> Fn_before;
+  for (const BondState& b : net.bonds()) Fn_before.push_back(b.F_n);
+  net.set_bond_stiffness(2000.0, 800.0);
+  CHECK(net.law().k_n == 2000.0);
+  for (std::size_t s = 0; s < net.size(); ++s) CHECK(net.bonds()[s].F_n == Fn_before[s]);
+  CHECK_THROWS_AS(net.set_bond_stiffness(-1.0, 800.0), std::invalid_argument);
+  CHECK(net.law().k_n == 2000.0);
+  // delete every third bond (by ids), in an arbitrary order, plus a pair that has no bond
+  std::vector<IdPair> doomed;
+  const Particles& p = w.particles();
+  for (std::size_t s = 0; s < net.size(); s += 3)
+    doomed.push_back({p.id[net.bonds()[s].j], p.id[net.bonds()[s].i]});
+  std::reverse(doomed.begin(), doomed.end());
+  doomed.push_back({0, 0});
+  const std::size_t before = net.size(), log_before = net.break_log().size();
+  const BondDeletion d = net.delete_bonds(w, doomed);
+  CHECK(d.deleted == doomed.size() - 1);
+  CHECK(d.not_bonded == 1);
+  CHECK(net.size() == before - d.deleted);
+  CHECK(net.break_log().size() == log_before + d.deleted);
+  CHECK(net.break_log().back().cause == BondEnd::deleted);
+  for (const IdPair& q : doomed) CHECK(net.find(w, q.id_i, q.id_j) == -1);
+  check_bookkeeping(w, net);
+  // keep running through renumberings (every 100 steps) and rebuilds: push the pile
+  w.set_wall_velocity(*w.find_wall_set("piston"), Vec3(-0.1, 0.0, 0.0));
+  const std::uint64_t reorders = w.reorder_count();
+  for (int k = 0; k < 4; ++k) {
+    w.advance(110);
+    check_bookkeeping(w, net);
+  }
+  CHECK(w.reorder_count() > reorders);
+}
+
+TEST_CASE("engine: a bonded pair pulled beyond the neighbour list reach stays bonded or ends as separated") {
+  BondLaw law = bond_test::series1_law();
+  law.sigma_c = law.tau_c = std::numeric_limits<double>::infinity();
+  const Vec3 n = bond_test::oblique_normal();
+  World w(quiet_config(1e-5), bench_contact(), bench_contact());
+  add_pair(w, 0.0, n);
+  BondNetwork net(law);
+  KinematicDriver drive;
+  w.add_extension(&net);
+  w.add_extension(&drive);
+  w.initialize();
+  const std::vector<IdPair> pair{{0, 1}};
+  REQUIRE(net.create_bonds(w, pair).created == 1);
+  drive.drive(w, 0, Vec3::Zero());
+  drive.drive(w, 1, 0.5 * n);  // 5 µm per step: past the 0.5 mm skin in ~100 steps
+  const double d0 = pair_distance(w);
+  for (int k = 0; k < 200; ++k) {
+    w.step();
+    if (net.size() == 1) {
+      // still bonded: the bond pulls with F = k_n stretch (the engine kept the pair listed)
+      const double stretch = pair_distance(w) - d0;
+      CHECK(w.particles().force[w.index_of(1)].dot(n) == Approx(-law.k_n * stretch).epsilon(1e-9));
+    }
+  }
+  CHECK(pair_distance(w) - d0 > 2.0 * w.skin_m());
+  if (net.size() == 0) {  // the engine dropped the pair at a rebuild (dem/neighbor_grid.cpp)
+    REQUIRE(net.break_log().size() == 1);
+    CHECK(net.break_log()[0].cause == BondEnd::separated);
+    CHECK(to_string(BondEnd::separated) == "separated beyond list reach");
+    CHECK(w.pair_state(w.index_of(0), w.index_of(1)) == PairState::dispersed);
+    w.step();
+    CHECK(w.particles().force[w.index_of(1)].norm() == 0.0);
+  }
+}

@@ -1,0 +1,3 @@
+add_executable(test_coupling test_dem_targets.cpp)
+target_link_libraries(test_coupling PRIVATE thixodem_coupling Catch2::Catch2WithMain thixodem_warnings)
+catch_discover_tests(test_coupling TEST_PREFIX "coupling: ")

@@ -1,0 +1,69 @@
+#pragma once
+// Helpers shared by the DEM engine tests: small worlds, momentum sums, sampling.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <functional>
+#include <numbers>
+
+#include "dem/world.hpp"
+
+namespace dem_test {
+
+using thixodem::dem::ContactParams;
+using thixodem::dem::Vec3;
+using thixodem::dem::World;
+using thixodem::dem::WorldConfig;
+
+inline constexpr double pi = std::numbers::pi;
+inline constexpr double rho_s1 = 2897.0;  // kg/m³, series 1 (paper §3.2)
+
+inline double mass_of(double r, double rho = rho_s1) {
+  return rho * 4.0 / 3.0 * pi * r * r * r;
+}
+
+// No gravity, explicit domain, one thread unless asked.
+inline WorldConfig quiet_config(double dt, Vec3 lo = Vec3::Constant(-0.1), Vec3 hi = Vec3::Constant(0.1),
+                                int threads = 1) {
+  WorldConfig c;
+  c.gravity = Vec3::Zero();
+  c.dt_s = dt;
+  c.threads = threads;
+  c.domain_min = lo;
+  c.domain_max = hi;
+  return c;
+}
+
+inline Vec3 total_momentum(const World& w) {
+  Vec3 p = Vec3::Zero();
+  const auto& P = w.particles();
+  for (std::size_t i = 0; i < P.size(); ++i) p += P.mass[i] * P.v[i];
+  return p;
+}
+
+// The angular momentum the kick-drift-kick scheme conserves exactly when contact torques
+// balance: Σ x_n × m v(n+½) + I ω(n+½), with the half-step velocities rebuilt from the stored
+// loads, v(n+½) = v(n) + ½Δt F(n)/m.
+inline Vec3 staggered_angular_momentum(const World& w) {
+  Vec3 L = Vec3::Zero();
+  const auto& P = w.particles();
+  const double h = 0.5 * w.dt_s();
+  for (std::size_t i = 0; i < P.size(); ++i) {
+    const Vec3 v = P.v[i] + h * P.inv_mass[i] * P.force[i];
+    const Vec3 om = P.omega[i] + h * P.inv_inertia[i] * P.torque[i];
+    L += P.mass[i] * P.x[i].cross(v) + om / P.inv_inertia[i];
+  }
+  return L;
+}
+
+// Runs until pred() or max_steps; returns the number of steps taken.
+inline std::uint64_t run_until(World& w, std::uint64_t max_steps, const std::function<bool()>& pred) {
+  std::uint64_t k = 0;
+  while (k < max_steps && !pred()) {
+    w.step();
+    ++k;
+  }
+  return k;
+}
+
+}  // namespace dem_test

@@ -1,0 +1,115 @@
+// Conservation and dissipation: a closed cloud conserves momentum; a settling packing only
+// loses energy; runs are deterministic.
+#include "dem_test_support.hpp"
+
+#include "dem/packing.hpp"
+#include "dem/rng.hpp"
+#include "dem/walls.hpp"
+
+using namespace thixodem::dem;
+using namespace dem_test;
+
+namespace {
+// 150 spheres packed loosely in a 30 mm cube, random velocities and spins, no gravity, no walls.
+void add_cloud(World& w, std::uint64_t seed) {
+  PackingSpec spec;
+  spec.count = 150;
+  spec.r_min = 1.5e-3;
+  spec.r_max = 3.0e-3;
+  spec.seed = seed;
+  spec.region.box_min = Vec3::Constant(-0.015);
+  spec.region.box_max = Vec3::Constant(0.015);
+  Rng rng(seed + 7);
+  for (const auto& s : random_loose_packing(spec)) {
+    const Vec3 v(rng.uniform(-0.2, 0.2), rng.uniform(-0.2, 0.2), rng.uniform(-0.2, 0.2));
+    const Vec3 om(rng.uniform(-50, 50), rng.uniform(-50, 50), rng.uniform(-50, 50));
+    w.add_particle(s.x, s.radius, rho_s1, v - 0.5 * s.x.norm() * Vec3::UnitX(), om);
+  }
+}
+}  // namespace
+
+TEST_CASE("closed cloud: linear and angular momentum are conserved through many collisions") {
+  const ContactParams p{1200.0, 200.0, 0.3, 0.1, 0.4};
+  World w(quiet_config(2e-5, Vec3::Constant(-0.2), Vec3::Constant(0.2)), p, p);
+  add_cloud(w, 11);
+  w.initialize();
+  const Vec3 p0 = total_momentum(w);
+  const Vec3 L0 = staggered_angular_momentum(w);
+  const double E0 = w.energies().total();
+  w.advance(3000);  // 60 ms: every particle collides several times
+  REQUIRE(w.energies().total() < 0.9 * E0);  // collisions did happen (and dissipated)
+  const double p_scale = [&] {
+    double s = 0;
+    for (std::size_t i = 0; i < w.particles().size(); ++i)
+      s += w.particles().mass[i] * w.particles().v[i].norm();
+    return s;
+  }();
+  CHECK((total_momentum(w) - p0).norm() < 1e-13 * p_scale);
+  const Vec3 L1 = staggered_angular_momentum(w);
+  CHECK((L1 - L0).norm() < 1e-12 * std::max(L0.norm(), 1e-12));
+}
+
+TEST_CASE("settling packing: total energy never grows and decays to rest") {
+  const ContactParams pp{1200.0, 200.0, 0.3, 0.1, 0.3};
+  const ContactParams pw{1200.0, 200.0, 0.3, 0.1, 0.3};
+  WorldConfig c;
+  c.dt_s = 5e-5;
+  c.threads = 1;
+  World w(c, pp, pw);
+  PackingSpec spec;
+  spec.count = 200;
+  spec.r_min = 1.5e-3;
+  spec.r_max = 3.0e-3;
+  spec.seed = 5;
+  spec.region.box_min = Vec3(-0.015, -0.015, 0.0);
+  spec.region.box_max = Vec3(0.015, 0.015, 0.06);
+  for (const auto& s : random_loose_packing(spec)) w.add_particle(s.x, s.radius, rho_s1);
+  w.add_wall_set(make_plane("floor", Vec3::Zero(), Vec3::UnitZ()));
+  for (int k = 0; k < 4; ++k) {
+    const double a = k * pi / 2;
+    const Vec3 n(-std::cos(a), -std::sin(a), 0.0);
+    w.add_wall_set(make_plane("side" + std::to_string(k), -0.015 * n, n));
+  }
+  w.initialize();
+  const double E0 = w.energies().total();
+  double E_prev = E0, max_rise = 0.0;
+  for (int k = 0; k < 100; ++k) {
+    w.advance(100);
+    const double E = w.energies().total();
+    max_rise = std::max(max_rise, E - E_prev);
+    E_prev = E;
+  }
+  const double drop = E0 - E_prev;  // potential energy released
+  REQUIRE(drop > 0.0);
+  // Verlet's energy error is O(dt²) and bounded; dissipation dominates every 5 ms window
+  CHECK(max_rise <= 1e-6 * drop);
+  CHECK(w.energies().kinetic_translational < 1e-4 * drop);
+}
+
+namespace {
+std::vector<Vec3> run_cloud(int threads, int steps) {
+  const ContactParams p{1200.0, 200.0, 0.3, 0.1, 0.4};
+  World w(quiet_config(2e-5, Vec3::Constant(-0.2), Vec3::Constant(0.2), threads), p, p);
+  add_cloud(w, 3);
+  w.initialize();
+  w.advance(static_cast<std::uint64_t>(steps));
+  std::vector<Vec3> x(w.particles().size());
+  for (std::size_t i = 0; i < x.size(); ++i) x[w.particles().id[i]] = w.particles().x[i];
+  return x;
+}
+}  // namespace
+
+TEST_CASE("determinism: bit-identical repeats; 1 and 2 threads agree to rounding") {
+  const auto a1 = run_cloud(1, 400), b1 = run_cloud(1, 400);
+  const auto a2 = run_cloud(2, 400), b2 = run_cloud(2, 400);
+  bool same1 = true, same2 = true;
+  double max_diff = 0.0;
+  for (std::size_t k = 0; k < a1.size(); ++k) {
+    same1 = same1 && a1[k] == b1[k];
+    same2 = same2 && a2[k] == b2[k];
+    max_diff = std::max(max_diff, (a1[k] - a2[k]).norm());
+  }
+  CHECK(same1);
+  CHECK(same2);
+  CHECK(max_diff < 1e-12);  // m; chaos has not yet amplified the rounding differences
+}

@@ -1,0 +1,186 @@
+// The paper's hard parameters (issue 3, "Hard cases"): in each, total energy never grows without
+// work done on the system, no particle escapes the walls, and the maximum overlap is reported.
+#include "dem_test_support.hpp"
+
+#include "dem/packing.hpp"
+#include "dem/walls.hpp"
+
+using namespace thixodem::dem;
+using namespace dem_test;
+
+namespace {
+
+// A square box of side `side` (four planes) on a floor.
+void add_box(World& w, double side) {
+  w.add_wall_set(make_plane("floor", Vec3::Zero(), Vec3::UnitZ()));
+  for (int k = 0; k < 4; ++k) {
+    const double a = k * pi / 2;
+    const Vec3 n(-std::cos(a), -std::sin(a), 0.0);
+    w.add_wall_set(make_plane("side" + std::to_string(k), -0.5 * side * n, n));
+  }
+}
+
+void pack_box(World& w, std::size_t count, double side, double height, double r_min, double r_max,
+              double rho, std::uint64_t seed) {
+  PackingSpec spec;
+  spec.count = count;
+  spec.r_min = r_min;
+  spec.r_max = r_max;
+  spec.seed = seed;
+  spec.region.box_min = Vec3(-0.5 * side, -0.5 * side, 0.0);
+  spec.region.box_max = Vec3(0.5 * side, 0.5 * side, height);
+  for (const auto& s : random_loose_packing(spec)) w.add_particle(s.x, s.radius, rho);
+}
+
+bool all_contained(const World& w) {
+  for (std::size_t i = 0; i < w.particles().size(); ++i)
+    if (!w.contained(i)) return false;
+  return true;
+}
+
+// Runs `blocks` × `per_block` steps; checks E(t) − W(t) never rises by more than `tol` (J) and
+// returns the largest overlap ratio seen.
+double run_checked(World& w, int blocks, int per_block, double tol, double& max_rise) {
+  double prev = w.energies().total() - w.wall_work();
+  double max_overlap = 0.0;
+  max_rise = 0.0;
+  for (int b = 0; b < blocks; ++b) {
+    w.advance(static_cast<std::uint64_t>(per_block));
+    const double now = w.energies().total() - w.wall_work();
+    max_rise = std::max(max_rise, now - prev);
+    prev = now;
+    max_overlap = std::max(max_overlap, w.contact_stats().max_overlap_ratio);
+  }
+  CHECK(max_rise <= tol);
+  return max_overlap;
+}
+
+}  // namespace
+
+TEST_CASE("hard case: wall stiffness 2e6 N/m against particle stiffness 35 N/m (series 3)") {
+  // Table 3 series 3 particles (k_n 35, k_s 15, f 0.2) and walls (2e6, 2e6, 0.4), Table 4
+  // damping C_n 0.3, C_s 0.1: a 6e4 contrast; Δt is set by the wall's tangential mode.
+  const ContactParams pp{35.0, 15.0, 0.3, 0.1, 0.2};
+  const ContactParams pw{2.0e6, 2.0e6, 0.3, 0.1, 0.4};
+  WorldConfig c;
+  c.dt_safety = 0.5;
+  c.threads = 1;
+  World w(c, pp, pw);
+  pack_box(w, 40, 0.02, 0.02, 1.5e-3, 3.0e-3, 2743.0, 3);
+  add_box(w, 0.02);
+  w.initialize();
+  INFO("dt = " << w.dt_s() << " s, dt_crit = " << w.time_step().dt_crit_s << " s ("
+               << w.time_step().limited_by << ")");
+  CHECK(w.time_step().limited_by.find("particle-wall tangential") != std::string::npos);
+  CHECK(w.time_step().dt_crit_s < 5e-6);  // audit §C: 2.9–4.5 µs
+  const double drop_scale = w.energies().gravitational;
+  double rise = 0.0;
+  const double max_overlap = run_checked(w, 40, 1000, 1e-9 * drop_scale, rise);  // 80 ms
+  WARN("stiffness contrast: max overlap " << max_overlap << " r, largest energy rise " << rise << " J");
+  CHECK(all_contained(w));
+  CHECK(max_overlap > 0.0);
+  CHECK(max_overlap < 0.5);
+}
+
+TEST_CASE("hard case: soft contacts overlap 10–30 % of a radius at the bottom of a 75 mm column") {
+  // Series 3 springs (35/15 N/m), r = 3 mm, ρ = 2743: a 75 mm column loads its bottom contacts
+  // to ~0.27 r (audit §C). Frictionless soft walls (no Janssen arching, no stiff-wall Δt), so at
+  // rest the floor carries the whole weight.
+  const ContactParams pp{35.0, 15.0, 0.3, 0.1, 0.2};
+  const ContactParams pw{35.0, 15.0, 0.3, 0.1, 0.0};
+  WorldConfig c;
+  c.dt_safety = 0.3;
+  c.threads = 1;
+  World w(c, pp, pw);
+  const double side = 0.036;
+  pack_box(w, 330, side, 0.16, 2.9e-3, 3.0e-3, 2743.0, 9);
+  add_box(w, side);
+  w.initialize();
+  const double drop_scale = w.energies().gravitational;
+  double rise = 0.0;
+  const double max_overlap = run_checked(w, 30, 300, 1e-7 * drop_scale, rise);
+  double z_top = 0.0, weight = 0.0;
+  for (std::size_t i = 0; i < w.particles().size(); ++i) {
+    z_top = std::max(z_top, w.particles().x[i].z() + w.particles().radius[i]);
+    weight += w.particles().mass[i] * 9.81;
+  }
+  const double floor_force = w.wall_state(0).force.z();
+  WARN("soft column: height " << z_top * 1e3 << " mm, max overlap " << max_overlap
+                              << " r, floor force / weight " << -floor_force / weight);
+  CHECK(all_contained(w));
+  CHECK(-floor_force == Approx(weight).epsilon(0.01));  // static equilibrium
+  CHECK(z_top == Approx(0.075).epsilon(0.15));
+  CHECK(max_overlap > 0.10);
+  CHECK(max_overlap < 0.45);
+  CHECK(w.energies().kinetic_translational < 1e-6 * drop_scale);
+}
+
+TEST_CASE("hard case: a rotor at 10 rpm in a dense packing") {
+  // Settle 400 spheres around a rotor in a small beaker, then turn it at 10 rpm: the work the
+  // rotor does is all that may raise the energy, it resists (torque against ω), no escapes.
+  const ContactParams pp{1200.0, 200.0, 0.3, 0.1, 0.2};
+  const ContactParams pw{1.0e4, 1.0e4, 0.3, 0.1, 0.4};
+  WorldConfig c;
+  c.dt_safety = 0.3;
+  c.threads = 1;
+  World w(c, pp, pw);
+  PackingSpec spec;
+  spec.count = 400;
+  spec.r_min = 1.5e-3;
+  spec.r_max = 2.0e-3;
+  spec.seed = 21;
+  spec.region.shape = PackingRegion::Shape::annulus;
+  spec.region.rho_min = 0.0065;
+  spec.region.rho_max = 0.022;
+  spec.region.z_min = 0.0;
+  spec.region.z_max = 0.08;
+  for (const auto& s : random_loose_packing(spec)) w.add_particle(s.x, s.radius, rho_s1);
+  w.add_wall_set(make_plane("floor", Vec3::Zero(), Vec3::UnitZ()));
+  w.add_wall_set(make_cylinder("beaker", Vec3::Zero(), Vec3::UnitZ(), 0.022, 0.0, 0.09, false,
+                               false, Containment::inside));
+  WallSet rotor = make_cylinder("rotor", Vec3::Zero(), Vec3::UnitZ(), 0.005, 0.003, 0.09, true,
+                                true, Containment::outside);
+  const std::size_t k = w.add_wall_set(std::move(rotor));
+  w.initialize();
+  w.advance(static_cast<std::uint64_t>(0.25 / w.dt_s()));  // settle 0.25 s
+  const double rpm10 = 10.0 * 2.0 * pi / 60.0;
+  w.set_wall_angular_speed(k, rpm10);
+  const double scale = w.energies().gravitational;
+  double rise = 0.0;
+  const double max_overlap = run_checked(w, 20, 200, 1e-7 * scale, rise);
+  double torque = 0.0;
+  const int n = 200;
+  for (int s = 0; s < n; ++s) {
+    w.step();
+    torque += w.wall_state(k).torque.z() / n;
+  }
+  WARN("rotor at 10 rpm: torque " << torque << " N m, work " << w.wall_state(k).work
+                                  << " J, max overlap " << max_overlap << " r");
+  CHECK(torque < 0.0);                 // the packing resists the rotor
+  CHECK(w.wall_state(k).work > 0.0);   // the rotor does work on the packing
+  CHECK(all_contained(w));
+  CHECK(max_overlap < 0.2);
+}
+
+TEST_CASE("hard case: dt near its limit — stable, dissipative, contained") {
+  // The lightest pair's critical step at 0.95: a settling packing must stay bounded.
+  const ContactParams pp{1200.0, 200.0, 0.3, 0.1, 0.2};
+  WorldConfig c;
+  c.threads = 1;
+  World probe(c, pp, pp);
+  pack_box(probe, 150, 0.02, 0.06, 1.5e-3, 3.0e-3, rho_s1, 4);
+  add_box(probe, 0.02);
+  probe.initialize();
+  c.dt_s = 0.95 * probe.time_step().dt_crit_s;
+  World w(c, pp, pp);
+  pack_box(w, 150, 0.02, 0.06, 1.5e-3, 3.0e-3, rho_s1, 4);
+  add_box(w, 0.02);
+  w.initialize();
+  CHECK(w.time_step().ratio == Approx(0.95).epsilon(1e-12));
+  const double scale = w.energies().gravitational;
+  double rise = 0.0;
+  const double max_overlap = run_checked(w, 40, 100, 1e-4 * scale, rise);
+  WARN("dt = 0.95 dt_crit: max overlap " << max_overlap << " r, largest energy rise " << rise << " J");
+  CHECK(all_contained(w));
+  CHECK(max_overlap < 0.2);
+}

@@ -1,0 +1,1 @@
+# DEM scene/output tests (issue 3) arrive here.

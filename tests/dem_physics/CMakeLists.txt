@@ -1,0 +1,1 @@
+# DEM engine physics tests (issue 3) arrive here.
