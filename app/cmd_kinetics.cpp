@@ -95,6 +95,8 @@ kin::PopulationOptions population_options(const io::KineticsOdeSettings& s) {
                                                        : kin::HydrationDraw::flocculated;
   o.rtol = s.rtol;
   o.atol = s.atol;
+  o.closed_form_rests = s.closed_form_rests;
+  o.closed_form_shear = s.closed_form_shear;
   return o;
 }
 

@@ -1,4 +1,4 @@
-// The bond network: bond pass, break queue, topology operations (docs/BONDS_CLUMPS.md §8).
+// The bond network: bond pass, break queue, topology operations (docs/BONDS_CLUMPS.md §7).
 #include "dem/bond_network.hpp"
 
 #include <omp.h>
@@ -364,7 +364,7 @@ void BondNetwork::add_forces(World& world, ForceBuffers& buffers) {
   const int nbuf = buffers.threads();
   queue_.resize(static_cast<std::size_t>(nbuf));
   const std::size_t nbonds = bonds_.size();
-  if (nbonds == 0) return;
+  if (nbonds == 0 || evaluated_in_contact_pass_) return;
 
   const Particles& p = world.particles();
   const Vec3* x = p.x.data();
@@ -388,13 +388,27 @@ void BondNetwork::add_forces(World& world, ForceBuffers& buffers) {
       Vec3* F = buffers.force[ub].data();
       Vec3* T = buffers.torque[ub].data();
       std::vector<std::uint32_t>& queue = queue_[ub];
+      // Bonds are sorted by particle (resort): the loads of a run of bonds sharing i are
+      // summed in registers and written once.
+      std::uint32_t i_run = begin < end ? bonds[begin].i : 0U;
+      Vec3 f_run = Vec3::Zero(), t_run = Vec3::Zero();
       for (std::size_t s = begin; s < end; ++s) {
         BondState& b = bonds[s];
         const std::uint32_t i = b.i, j = b.j;
+        if (i != i_run) {
+          F[i_run] += f_run;
+          T[i_run] += t_run;
+          f_run.setZero();
+          t_run.setZero();
+          i_run = i;
+        }
         const BondGeometryNow g = geometry_now(x[i], x[j], r[i], r[j]);
         BondKinematics k;
         k.n = g.n;
-        k.v_rel = contact_point_velocity(v[i], v[j], w[i], w[j], g.n, g.arm_i, g.arm_j);
+        // v_rel exactly as the engine's contact pass forms it (dem/contact_pass.cpp), so that
+        // the bond gets bit-identical kinematics whether this pass or the contact pass
+        // (BondPassPolicy) evaluates it
+        k.v_rel = (v[j] - v[i]) - (g.arm_i * w[i] + g.arm_j * w[j]).cross(g.n);
         k.omega_i = w[i];
         k.omega_j = w[j];
         k.arm_i = g.arm_i;
@@ -402,13 +416,23 @@ void BondNetwork::add_forces(World& world, ForceBuffers& buffers) {
         k.dt = dt;
         const BondLoad load = step_bond(b, law, k);
         F[j] += load.force_j;
-        F[i] -= load.force_j;
-        T[i] += load.torque_i;
         T[j] += load.torque_j;
-        if (bond_break_mode(b, law) != BreakMode::none) queue.push_back(static_cast<std::uint32_t>(s));
+        f_run -= load.force_j;
+        t_run += load.torque_i;
+        // division- and root-free form of bond_break_mode (end_of_step re-tests with it)
+        if (bond_meets_strength(b, law)) queue.push_back(static_cast<std::uint32_t>(s));
+      }
+      if (begin < end) {
+        F[i_run] += f_run;
+        T[i_run] += t_run;
       }
     }
   }
+}
+
+BondPassPolicy BondNetwork::contact_pass_policy(int buffers) {
+  queue_.resize(static_cast<std::size_t>(std::max(buffers, 1)));
+  return BondPassPolicy{bonds_.data(), law_, queue_.data()};
 }
 
 void BondNetwork::end_of_step(World& world) {

@@ -6,7 +6,7 @@
 // indices, remapped in on_reorder), the one BondLaw they share (Eqs 16-17 change it at every
 // macro step), the per-thread break queues and the log of every bond that ended.
 //
-// How it takes part in a step (dem/step_extension.hpp; docs/BONDS_CLUMPS.md §8 gives the order):
+// How it takes part in a step (dem/step_extension.hpp; docs/BONDS_CLUMPS.md §7.1 gives the order):
 //   add_forces  — first, if the lists were rebuilt since the last call: bonds whose pair fell out
 //                 of the pair list (World::lost_pairs()) end as "separated beyond list reach",
 //                 bonds whose two particles are now in one clump end as "absorbed into clump",
@@ -24,11 +24,13 @@
 // The pair list is the map pair → bond: a bonded pair's list entry carries PairState::bonded
 // and law_slot = the bond's index in bonds() (World::set_pair_state). Every mutation here keeps
 // the two in step.
+#include <cmath>
 #include <cstdint>
 #include <span>
 #include <string_view>
 #include <vector>
 
+#include "dem/pair_laws.hpp"
 #include "dem/parallel_bond.hpp"
 #include "dem/step_extension.hpp"
 #include "dem/vec3.hpp"
@@ -48,7 +50,7 @@ enum class BondEnd : std::uint8_t {
   tensile = 1,              // σ ≥ σ_c
   shear = 2,                // τ ≥ τ_c
   tensile_and_shear = 3,    // both in the same step
-  separated = 4,            // the pair fell out of the neighbour list (see docs §8.4)
+  separated = 4,            // the pair fell out of the neighbour list (docs/BONDS_CLUMPS.md §7.4)
   absorbed_into_clump = 5,  // both particles became members of one rigid clump
   deleted = 6,              // removed by delete_bonds (the coupling layer)
 };
@@ -103,6 +105,55 @@ struct BondNetworkCheckpoint {
   std::vector<BondEndRecord> log;
 };
 
+// The break test of the bond pass: bond_break_mode(b, law) != none without a square root or a
+// division (dem/parallel_bond.hpp's form still takes |M_s| and |F_s|; two roots were 15 % of
+// the pass):  σ ≥ σ_c ⟺ 4|M_s| ≥ X = (σ_c A + F_n) R̄,  τ ≥ τ_c ⟺ |F_s| R̄ ≥ Y = τ_c A R̄ − 2|M_n|,
+// each true when its right side is ≤ 0, else compared squared. The two forms agree except
+// within rounding of the threshold; end_of_step applies a queued break only if
+// bond_break_mode confirms it (a bond left then is tested again the next step).
+THIXODEM_BOND_INLINE bool bond_meets_strength(const BondState& b, const BondLaw& law) noexcept {
+  const double R = b.radius;
+  const double X = (law.sigma_c * b.area + b.F_n) * R;
+  const double Y = law.tau_c * b.area * R - 2.0 * std::abs(b.M_n);
+  const bool tensile = X <= 0.0 || 16.0 * b.M_s.squaredNorm() >= X * X;
+  const bool shear = Y <= 0.0 || b.F_s.squaredNorm() * (R * R) >= Y * Y;
+  return tensile || shear;
+}
+
+// The bond law as the contact pass's BondedLaw policy (dem/pair_laws.hpp): lets the engine
+// evaluate each bond inside its own pair loop, where the geometry, the kinematics and the
+// force scatter are already computed (about 17 of the 45 ns a bond costs in the separate pass;
+// measured no faster overall though, docs/BONDS_CLUMPS.md §7.12 — an option, not the default).
+// Obtained from BondNetwork::contact_pass_policy() each step,
+// after the rebuild; then BondNetwork::set_evaluated_in_contact_pass(true) so that add_forces
+// does only the bookkeeping. The pass's pair (k.i < k.j by current index) may be the bond's
+// pair in the other orientation (after a renumbering): the kinematics are then mirrored into
+// the bond's frame and the loads mirrored back.
+struct BondPassPolicy {
+  static constexpr bool active = true;
+  BondState* bonds = nullptr;
+  BondLaw law;
+  std::vector<std::uint32_t>* queues = nullptr;  // one per force buffer
+
+  THIXODEM_BOND_INLINE void apply(std::int32_t law_slot, const PairKinematics& k, int buffer,
+                                  PairLoad& out) const {
+    BondState& b = bonds[law_slot];
+    if (b.i == k.i) {
+      const BondLoad l = step_bond(b, law, {k.n, k.v_rel, k.omega_i, k.omega_j, k.arm_i, k.arm_j, k.dt});
+      out.force_j += l.force_j;
+      out.torque_i += l.torque_i;
+      out.torque_j += l.torque_j;
+    } else {  // the bond's i is the pass's j: n and v_rel change sign, the ends swap
+      const BondLoad l =
+          step_bond(b, law, {-k.n, -k.v_rel, k.omega_j, k.omega_i, k.arm_j, k.arm_i, k.dt});
+      out.force_j -= l.force_j;
+      out.torque_i += l.torque_j;
+      out.torque_j += l.torque_i;
+    }
+    if (bond_meets_strength(b, law)) queues[buffer].push_back(static_cast<std::uint32_t>(law_slot));
+  }
+};
+
 class BondNetwork final : public StepExtension {
  public:
   // Throws std::invalid_argument for a bad law (check_bond_law).
@@ -142,6 +193,15 @@ class BondNetwork final : public StepExtension {
   double critical_time_step(const World& world) const override;
   double time_step_ratio(const World& world) const;  // dt / critical_time_step
 
+  // ---- fused evaluation (optional; see BondPassPolicy) ----
+  // The policy for this step's contact pass (`buffers` = the pass's force buffers). Valid until
+  // the next topology change (create/delete/restore, or this network's add_forces/end_of_step).
+  BondPassPolicy contact_pass_policy(int buffers);
+  // true: the engine evaluates the bonds in its contact pass; add_forces then only does the
+  // after-rebuild bookkeeping (lost pairs, clumps, re-sort) and end_of_step the queued breaks.
+  void set_evaluated_in_contact_pass(bool on) { evaluated_in_contact_pass_ = on; }
+  bool evaluated_in_contact_pass() const { return evaluated_in_contact_pass_; }
+
   // ---- checkpoint ----
   BondNetworkCheckpoint checkpoint(const World& world) const;
   // Replaces the whole state (the world must hold the same particles, e.g. restored from its
@@ -172,6 +232,7 @@ class BondNetwork final : public StepExtension {
   std::uint64_t last_step_ = 0;     // World::step_count() of the last bond pass
   std::uint64_t seen_rebuild_ = 0;  // World::rebuild_count() already handled
   bool renumbered_ = false;         // on_reorder since the last re-sort
+  bool evaluated_in_contact_pass_ = false;
 };
 
 // For `thixodem bench dem --bonded` and tests: bonds every pair that touches now (overlap > 0,

@@ -1,4 +1,4 @@
-// Rigid clumps in the engine: merges and the per-step body integration (docs/BONDS_CLUMPS.md §9).
+// Rigid clumps in the engine: merges and the per-step body integration (docs/BONDS_CLUMPS.md §7.8).
 #include "dem/clump_system.hpp"
 
 #include <algorithm>

@@ -57,9 +57,10 @@ struct PassAccum {
 };
 
 // Particles are processed in blocks: sweep 1 collects the touching pairs of a whole block
-// (branch-free), sweep 2 evaluates them in one flat loop whose iterations are independent, so
-// the out-of-order core overlaps the long sqrt/div chains of consecutive contacts (a per-
-// particle inner loop of ~2.6 contacts exposes them instead: measured 1.3× slower).
+// (branch-free), sweep 2 computes their geometry in one flat loop of short independent
+// iterations (the out-of-order core overlaps the sqrt/div chains of consecutive contacts),
+// sweep 3 applies the law and scatters the loads. A per-particle inner loop over its ~2.6
+// contacts exposes those chains instead: measured 1.33× slower (docs/DEM.md §8).
 constexpr std::size_t kBlock = 64;
 
 template <class BondedLaw>
@@ -219,7 +220,13 @@ void pass_range(const PassData& d, std::size_t begin, std::size_t end, Vec3* F, 
       const WallSetState& s = d.sets[el.set];
       Vec3 cp, n;
       double dist;
-      wall_closest_point(el, s, xi, cp, n, dist);
+      if (el.kind == WallElementKind::plane) {  // the common case, inlined
+        dist = (xi - el.a).dot(el.b);
+        n = el.b;
+        cp = xi - dist * el.b;
+      } else {
+        wall_closest_point(el, s, xi, cp, n, dist);
+      }
       const double delta = ri - dist;
       bool skip = !(delta > 0.0);
       if (!skip && el.kind != WallElementKind::plane) {

@@ -129,21 +129,26 @@ void build_pair_list(const Particles& p, const CellGrid& grid, double skin, cons
       }
     }
   }
-  for (std::size_t i = 0; i < n; ++i) out.offset[i + 1] += out.offset[i];
-  const std::size_t total = out.offset[n];
-  out.j.resize(total);
-  out.state.assign(total, PairState::dispersed);
-  out.touching.assign(total, 0);
-  out.xi.assign(total, Vec3::Zero());
-  out.law_slot.assign(total, -1);
-  out.sqrt_m_eff.resize(total);
   out.max_per_particle = 0;
-  for (std::size_t i = 0; i < n; ++i)
-    out.max_per_particle = std::max(out.max_per_particle, out.offset[i + 1] - out.offset[i]);
-  if (have_old) scratch.old_found.assign(old.entries(), 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    out.max_per_particle = std::max(out.max_per_particle, out.offset[i + 1]);
+    out.offset[i + 1] += out.offset[i];
+  }
+  const std::size_t total = out.offset[n];
+  // sized only: every field of every entry is written in pass 2, in parallel
+  out.j.resize(total);
+  out.state.resize(total);
+  out.touching.resize(total);
+  out.xi.resize(total);
+  out.law_slot.resize(total);
+  out.sqrt_m_eff.resize(total);
+  // pairs carrying a law state are tracked so that the ones that fall out of reach are reported
+  const bool track_lost = have_old && old.special > 0;
+  if (track_lost) scratch.old_found.assign(old.entries(), 0);
+  std::size_t special = 0;
 
   // Pass 2: place the entries and carry history over from the old list.
-#pragma omp parallel num_threads(nt)
+#pragma omp parallel num_threads(nt) reduction(+ : special)
   {
     const int t = omp_get_thread_num();
     const int nth = omp_get_num_threads();
@@ -156,6 +161,10 @@ void build_pair_list(const Particles& p, const CellGrid& grid, double skin, cons
         for (std::uint32_t k = out.offset[i]; k < out.offset[i + 1]; ++k) {
           const double mi = p.mass[i], mj = p.mass[out.j[k]];
           out.sqrt_m_eff[k] = std::sqrt(mi * mj / (mi + mj));
+          out.state[k] = PairState::dispersed;
+          out.touching[k] = 0;
+          out.xi[k].setZero();
+          out.law_slot[k] = -1;
         }
       if (!have_old) continue;
       for (std::size_t i = b; i < e; ++i) {
@@ -172,9 +181,10 @@ void build_pair_list(const Particles& p, const CellGrid& grid, double skin, cons
           }
           if (f < 0) continue;
           const auto fe = static_cast<std::size_t>(f);
-          scratch.old_found[fe] = 1;
+          if (track_lost) scratch.old_found[fe] = 1;
           out.state[k] = old.state[fe];
           out.law_slot[k] = old.law_slot[fe];
+          if (out.state[k] != PairState::dispersed || out.law_slot[k] >= 0) ++special;
           out.touching[k] = old.touching[fe];
           // ξ is "partner relative to owner"; the owner may have changed
           out.xi[k] = same_owner ? old.xi[fe] : Vec3(-old.xi[fe]);
@@ -183,7 +193,8 @@ void build_pair_list(const Particles& p, const CellGrid& grid, double skin, cons
     }
   }
 
-  if (have_old) {
+  out.special = special;
+  if (track_lost) {
     // pairs with a law state that fell out of reach: report them (the law decides)
     std::vector<std::uint32_t> new_of_old;
     if (renumbered) {
@@ -242,8 +253,8 @@ void build_wall_list(const Particles& p, const std::vector<WallElementWorld>& el
   for (std::size_t i = 0; i < n; ++i) out.offset[i + 1] += out.offset[i];
   const std::size_t total = out.offset[n];
   out.element.resize(total);
-  out.touching.assign(total, 0);
-  out.xi.assign(total, Vec3::Zero());
+  out.touching.resize(total);
+  out.xi.resize(total);
 #pragma omp parallel num_threads(nt)
   {
     const int t = omp_get_thread_num();
@@ -253,6 +264,10 @@ void build_wall_list(const Particles& p, const std::vector<WallElementWorld>& el
       std::size_t b, e;
       thread_range(n, r, nt, b, e);
       if (b < e) std::copy(buf.begin(), buf.end(), out.element.begin() + out.offset[b]);
+      for (std::size_t k = out.offset[b]; k < out.offset[e]; ++k) {
+        out.touching[k] = 0;
+        out.xi[k].setZero();
+      }
       if (!have_old) continue;
       for (std::size_t i = b; i < e; ++i) {
         const std::uint32_t oi = renumbered ? old_index[i] : static_cast<std::uint32_t>(i);

@@ -45,6 +45,7 @@ struct PairList {
   std::vector<std::int32_t> law_slot;
   std::vector<double> sqrt_m_eff;
   std::uint32_t max_per_particle = 0;  // longest row (sizes the contact pass scratch)
+  std::size_t special = 0;  // entries with state != dispersed or a law slot (World keeps it)
 
   std::size_t entries() const { return j.size(); }
 };

@@ -306,6 +306,49 @@ void World::update_walls(double t_begin, double dt) {
   refresh_wall_geometry();
 }
 
+void World::set_contact_params(const ContactParams& particle_particle,
+                               const ContactParams& particle_wall) {
+  check_contact_params(particle_particle, "particle-particle contact");
+  check_contact_params(particle_wall, "particle-wall contact");
+  const ContactParams old_pp = pp_, old_pw = pw_;
+  const double dt = dt_.dt_s;
+  pp_ = particle_particle;
+  pw_ = particle_wall;
+  const WorldConfig saved = config_;
+  config_.dt_s = dt;
+  try {
+    choose_time_step();
+  } catch (...) {
+    pp_ = old_pp;
+    pw_ = old_pw;
+    config_ = saved;
+    choose_time_step();
+    throw;
+  }
+  config_ = saved;
+  pp_coeffs_ = viscous_coefficients(pp_);
+  for (std::size_t k = 0; k < wall_defs_.size(); ++k)
+    if (!wall_defs_[k].params) {
+      wall_state_[k].params = pw_;
+      wall_state_[k].coeffs = viscous_coefficients(pw_);
+    }
+}
+
+void World::set_time_step(double dt_s) {
+  if (!(dt_s > 0.0) || !std::isfinite(dt_s)) throw SetupError("dt = " + g(dt_s) + " s must be > 0");
+  const WorldConfig saved = config_;
+  const TimeStepInfo old = dt_;
+  config_.dt_s = dt_s;
+  try {
+    choose_time_step();
+  } catch (...) {
+    config_ = saved;
+    dt_ = old;
+    throw;
+  }
+  config_ = saved;
+}
+
 void World::set_wall_angular_speed(std::size_t set, double omega_rad_s) {
   WallSetState& s = wall_state_.at(set);
   const WallSet& w = wall_defs_.at(set);
@@ -483,8 +526,18 @@ void World::check_finite() const {
 
 void World::step() {
   if (!initialized_) initialize();
-  const double dt = dt_.dt_s;
   first_half_and_drift();
+  middle_of_step();
+  reduce_and_kick(true);
+  for (StepExtension* e : extensions_) e->after_kick(*this);
+  check_finite();
+  for (StepExtension* e : extensions_) e->end_of_step(*this);
+}
+
+// From the drifted positions to the complete forces of the new step (§2 of docs/DEM.md, items
+// 2–6): time, walls, after_drift hooks, list rebuild if stale, contact pass, add_forces hooks.
+void World::middle_of_step() {
+  const double dt = dt_.dt_s;
   const double t_begin = t_;
   t_ = t_begin + dt;
   ++step_;
@@ -502,15 +555,88 @@ void World::step() {
     rebuild_lists(true);
   contact_pass(dt);
   for (StepExtension* e : extensions_) e->add_forces(*this, buffers_);
-  reduce_and_kick(true);
   for (auto& s : wall_state_) s.work += s.power * dt;
-  for (StepExtension* e : extensions_) e->after_kick(*this);
-  check_finite();
-  for (StepExtension* e : extensions_) e->end_of_step(*this);
 }
 
+// Without extensions nothing may observe the state between the end of one step and the start
+// of the next, so the reduction + second half-kick of step n and the first half-kick + drift of
+// step n+1 run in one sweep over the particles (one pass over memory and one OpenMP region
+// fewer per step). The two half-kicks stay two separate additions: bit-identical to step().
 void World::advance(std::uint64_t steps) {
-  for (std::uint64_t k = 0; k < steps; ++k) step();
+  if (!initialized_) initialize();
+  if (steps == 0) return;
+  if (!extensions_.empty()) {
+    for (std::uint64_t k = 0; k < steps; ++k) step();
+    return;
+  }
+  first_half_and_drift();
+  middle_of_step();
+  for (std::uint64_t k = 1; k < steps; ++k) {
+    reduce_kick_drift();
+    check_finite();  // a NaN born in the forces of step_ is reported at step_
+    middle_of_step();
+  }
+  reduce_and_kick(true);
+  check_finite();
+}
+
+void World::reduce_kick_drift() {
+  const double dt = dt_.dt_s;
+  const double h = 0.5 * dt;
+  const auto n = static_cast<std::int64_t>(p_.size());
+  const int nb = threads_;
+  const Vec3 gvec = config_.gravity;
+  Vec3* bf[64];
+  Vec3* bt[64];
+  for (int b = 0; b < nb && b < 64; ++b) {
+    bf[b] = buffers_.force[static_cast<std::size_t>(b)].data();
+    bt[b] = buffers_.torque[static_cast<std::size_t>(b)].data();
+  }
+  Vec3* const x = p_.x.data();
+  Vec3* const v = p_.v.data();
+  Vec3* const w = p_.omega.data();
+  Vec3* const F = p_.force.data();
+  Vec3* const T = p_.torque.data();
+  const double* const m = p_.mass.data();
+  const double* const im = p_.inv_mass.data();
+  const double* const ii = p_.inv_inertia.data();
+  const std::int32_t* const clump = p_.clump.data();
+  const Vec3* const xb = x_at_build_.data();
+#pragma omp parallel num_threads(threads_)
+  {
+    bool bad = false;
+    double md2 = 0.0;
+#pragma omp for schedule(static)
+    for (std::int64_t k = 0; k < n; ++k) {
+      Vec3 f = m[k] * gvec + bf[0][k];
+      Vec3 t = bt[0][k];
+      bf[0][k].setZero();
+      bt[0][k].setZero();
+      for (int b = 1; b < nb; ++b) {
+        f += bf[b][k];
+        t += bt[b][k];
+        bf[b][k].setZero();
+        bt[b][k].setZero();
+      }
+      F[k] = f;
+      T[k] = t;
+      const bool free_particle = clump[k] < 0;
+      if (free_particle) kick(v[k], w[k], f, t, im[k], ii[k], h);  // end of step n
+      const double s = x[k].sum() + v[k].sum() + w[k].sum() + f.sum() + t.sum();
+      bad |= !std::isfinite(s);
+      if (free_particle) {
+        kick(v[k], w[k], f, t, im[k], ii[k], h);  // start of step n+1
+        drift(x[k], v[k], dt);
+      }
+      md2 = std::max(md2, (x[k] - xb[k]).squaredNorm());
+    }
+    ThreadScratch& ts = thread_[static_cast<std::size_t>(omp_get_thread_num())];
+    ts.max_disp2 = md2;
+    if (bad) ts.bad = true;
+  }
+  double md2 = 0.0;
+  for (const auto& ts : thread_) md2 = std::max(md2, ts.max_disp2);
+  max_disp_ = std::sqrt(md2);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -550,8 +676,13 @@ std::int32_t World::pair_law_slot(std::size_t i, std::size_t j) const {
 bool World::set_pair_state(std::size_t i, std::size_t j, PairState state, std::int32_t law_slot) {
   const std::int64_t e = find_pair(pairs_, i, j);
   if (e < 0) return false;
-  pairs_.state[static_cast<std::size_t>(e)] = state;
-  pairs_.law_slot[static_cast<std::size_t>(e)] = law_slot;
+  const auto k = static_cast<std::size_t>(e);
+  const bool was = pairs_.state[k] != PairState::dispersed || pairs_.law_slot[k] >= 0;
+  pairs_.state[k] = state;
+  pairs_.law_slot[k] = law_slot;
+  const bool now = state != PairState::dispersed || law_slot >= 0;
+  if (now && !was) ++pairs_.special;
+  if (was && !now) --pairs_.special;
   return true;
 }
 

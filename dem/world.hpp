@@ -106,6 +106,8 @@ class World {
 
   // ---- time loop ----
   void step();
+  // `steps` steps; without extensions the end of one step and the start of the next run as one
+  // sweep (bit-identical to calling step() `steps` times, one pass over memory fewer).
   void advance(std::uint64_t steps);
 
   // ---- state ----
@@ -146,10 +148,17 @@ class World {
   // Sets the state (and law slot) of the listed pair; false when (i, j) is not in the list
   // (then they are not within reach and cannot be bonded).
   bool set_pair_state(std::size_t i, std::size_t j, PairState state, std::int32_t law_slot = -1);
-  std::vector<ContactInfo> contacts() const;          // touching pairs, now
+  // Touching pairs now, plus pairs in a non-dispersed state (a bond holds across a gap).
+  std::vector<ContactInfo> contacts() const;
   std::vector<WallContactInfo> wall_contacts() const;  // touching particle–wall pairs, now
   const std::vector<LostPair>& lost_pairs() const { return lost_; }  // at the last rebuild
   void request_rebuild() { rebuild_requested_ = true; }
+  // Replace the particle–particle and the default particle–wall laws from the next step on
+  // (contact histories are kept; wall sets with their own law keep it). SetupError if a law
+  // is invalid or the current Δt would be above the new critical step.
+  void set_contact_params(const ContactParams& particle_particle, const ContactParams& particle_wall);
+  // Change Δt from the next step on (SetupError above the critical step).
+  void set_time_step(double dt_s);
   // Replace a wall set's prescribed motion from now on (the angle keeps accumulating).
   void set_wall_angular_speed(std::size_t set, double omega_rad_s);
   void set_wall_velocity(std::size_t set, const Vec3& velocity_m_s);
@@ -169,6 +178,8 @@ class World {
   void reduce_and_kick(bool kick);
   void check_finite() const;
   void first_half_and_drift();
+  void middle_of_step();
+  void reduce_kick_drift();
 
   WorldConfig config_;
   ContactParams pp_, pw_;

@@ -130,29 +130,28 @@ std::string World::describe_particle(std::size_t i) const {
   s << "    x = " << vec(p_.x[i]) << " m, v = " << vec(p_.v[i]) << " m/s, omega = "
     << vec(p_.omega[i]) << " rad/s\n";
   s << "    force = " << vec(p_.force[i]) << " N, torque = " << vec(p_.torque[i]) << " N m\n";
-  s << "  last contacts:";
+  s << "  last contacts (listed neighbours; * = touching at the last evaluation):";
   int shown = 0;
   for (std::size_t a = 0; a + 1 < pairs_.offset.size(); ++a)
     for (std::uint32_t k = pairs_.offset[a]; k < pairs_.offset[a + 1]; ++k) {
       const std::uint32_t b = pairs_.j[k];
       if (a != i && b != i) continue;
-      if (!pairs_.touching[k] && pairs_.state[k] == PairState::dispersed) continue;
       const std::size_t o = a == i ? b : a;
       const double delta = p_.radius[a] + p_.radius[b] - (p_.x[b] - p_.x[a]).norm();
-      s << "\n    particle id " << p_.id[o] << " at " << vec(p_.x[o]) << " m, overlap " << g(delta)
-        << " m, tangential spring " << vec(pairs_.xi[k]) << " m, state " << int(pairs_.state[k]);
+      s << "\n    " << (pairs_.touching[k] ? "* " : "  ") << "particle id " << p_.id[o] << " at "
+        << vec(p_.x[o]) << " m, overlap " << g(delta) << " m, tangential spring "
+        << vec(pairs_.xi[k]) << " m, state " << int(pairs_.state[k]);
       ++shown;
     }
   if (i + 1 < wall_contacts_.offset.size())
     for (std::uint32_t k = wall_contacts_.offset[i]; k < wall_contacts_.offset[i + 1]; ++k) {
-      if (!wall_contacts_.touching[k]) continue;
       const WallElementWorld& el = elements_[wall_contacts_.element[k]];
       Vec3 cp, n;
       double dist;
       wall_closest_point(el, wall_state_[el.set], p_.x[i], cp, n, dist);
-      s << "\n    wall '" << wall_defs_[el.set].name << "' element " << wall_contacts_.element[k]
-        << ", overlap " << g(p_.radius[i] - dist) << " m, tangential spring "
-        << vec(wall_contacts_.xi[k]) << " m";
+      s << "\n    " << (wall_contacts_.touching[k] ? "* " : "  ") << "wall '"
+        << wall_defs_[el.set].name << "' element " << wall_contacts_.element[k] << ", overlap "
+        << g(p_.radius[i] - dist) << " m, tangential spring " << vec(wall_contacts_.xi[k]) << " m";
       ++shown;
     }
   if (shown == 0) s << " none";

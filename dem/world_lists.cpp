@@ -1,14 +1,31 @@
-// Rebuilding the contact lists: escape check, binning, the periodic renumbering in cell order
-// (cache locality: particles that are neighbours in space become neighbours in memory, so the
-// gathers of the contact pass hit cache lines already loaded), the new lists with their history
-// carried over, and the load-balanced ranges of the contact pass.
+// Rebuilding the contact lists: escape check, binning, the periodic renumbering in Morton order
+// of the cells (cache locality: particles that are neighbours in space become neighbours in
+// memory, so the gathers of the contact pass hit cache lines already loaded), the new lists with
+// their history carried over, and the load-balanced ranges of the contact pass.
+#include <algorithm>
 #include <cstdio>
 #include <numeric>
+#include <utility>
+#include <vector>
 
 #include "dem/world.hpp"
 
 namespace thixodem::dem {
 namespace {
+// Interleaves the low 21 bits of x, y, z (Morton / Z-order code).
+std::uint64_t spread3(std::uint32_t v) {
+  std::uint64_t x = v & 0x1FFFFFU;
+  x = (x | x << 32) & 0x1F00000000FFFFULL;
+  x = (x | x << 16) & 0x1F0000FF0000FFULL;
+  x = (x | x << 8) & 0x100F00F00F00F00FULL;
+  x = (x | x << 4) & 0x10C30C30C30C30C3ULL;
+  x = (x | x << 2) & 0x1249249249249249ULL;
+  return x;
+}
+std::uint64_t morton3(std::uint32_t x, std::uint32_t y, std::uint32_t z) {
+  return spread3(x) | spread3(y) << 1 | spread3(z) << 2;
+}
+
 std::string g(double x) {
   char b[32];
   std::snprintf(b, sizeof b, "%.6g", x);
@@ -18,7 +35,14 @@ std::string g(double x) {
 
 void World::rebuild_lists(bool allow_reorder) {
   const std::size_t n = p_.size();
-  for (std::size_t i = 0; i < n; ++i) {
+  const auto ni = static_cast<std::int64_t>(n);
+  bool escaped = false;
+#pragma omp parallel for num_threads(threads_) schedule(static) reduction(|| : escaped)
+  for (std::int64_t k = 0; k < ni; ++k) {
+    const Vec3& x = p_.x[static_cast<std::size_t>(k)];
+    escaped = escaped || (x.array() < grid_.lo.array()).any() || (x.array() > grid_.hi.array()).any();
+  }
+  for (std::size_t i = 0; escaped && i < n; ++i) {
     const Vec3& x = p_.x[i];
     if ((x.array() < grid_.lo.array()).any() || (x.array() > grid_.hi.array()).any()) {
       // NaN positions fail every comparison and are caught by the finite check instead
@@ -35,11 +59,24 @@ void World::rebuild_lists(bool allow_reorder) {
   std::vector<std::uint32_t> old_index;
   const bool first = rebuilds_ == 0;
   if (allow_reorder && (first || step_ - last_reorder_step_ >= config_.reorder_interval_steps)) {
+    // Morton (Z-order) of the cells: neighbours in all three directions stay close in memory
+    // (cell order with x fastest puts the particles of the next z layer a whole layer away:
+    // 2× slower per particle-step from 1e5 particles on, where the arrays leave the cache)
+    std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed(n);
+    const auto nx = static_cast<std::uint32_t>(grid_.nx), ny = static_cast<std::uint32_t>(grid_.ny);
+#pragma omp parallel for num_threads(threads_) schedule(static)
+    for (std::int64_t k = 0; k < ni; ++k) {
+      const std::uint32_t c = grid_.cell_of[static_cast<std::size_t>(k)];
+      keyed[static_cast<std::size_t>(k)] = {morton3(c % nx, (c / nx) % ny, c / (nx * ny)),
+                                            static_cast<std::uint32_t>(k)};
+    }
+    std::sort(keyed.begin(), keyed.end());
     bool identity = true;
-    for (std::size_t k = 0; k < n && identity; ++k) identity = grid_.items[k] == k;
+    for (std::size_t k = 0; k < n && identity; ++k) identity = keyed[k].second == k;
     last_reorder_step_ = step_;
     if (!identity) {
-      old_index = grid_.items;
+      old_index.resize(n);
+      for (std::size_t k = 0; k < n; ++k) old_index[k] = keyed[k].second;
       p_.permute(old_index);
       for (std::size_t i = 0; i < n; ++i) index_of_id_[p_.id[i]] = static_cast<std::uint32_t>(i);
       for (StepExtension* e : extensions_) e->on_reorder(old_index);
@@ -53,7 +90,10 @@ void World::rebuild_lists(bool allow_reorder) {
   build_pair_list(p_, grid_, skin_, pairs_old_, old_index, pairs_, threads_, scratch_, lost_);
   build_wall_list(p_, elements_, wall_state_, skin_, wall_contacts_old_, old_index, wall_contacts_,
                   threads_, scratch_);
-  x_at_build_ = p_.x;
+  x_at_build_.resize(n);
+#pragma omp parallel for num_threads(threads_) schedule(static)
+  for (std::int64_t k = 0; k < ni; ++k)
+    x_at_build_[static_cast<std::size_t>(k)] = p_.x[static_cast<std::size_t>(k)];
   for (auto& s : wall_state_) {
     s.offset_at_build = s.offset;
     s.angle_at_build = s.angle;

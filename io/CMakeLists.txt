@@ -8,6 +8,9 @@ add_library(thixodem_io
   toml_reader.cpp          # K2: typed TOML access with file:line:key errors
   scenario_kinetics.cpp    # K2: kinetics scenario format (docs/SCENARIO.md)
   kinetics_output.cpp      # K2: DIR/kinetics.csv + DIR/kinetics.h5
+  scene_dem.cpp            # O: DEM scene format (docs/DEM_IO.md) -> dem::World
+  dem_output.cpp           # O: DIR/dem.h5 + dem.xdmf + dem_timeseries.csv, the run loop
+  bonds_clumps_h5.cpp      # B2: bonds, break log and clumps in snapshots; their checkpoint
 )
 target_include_directories(thixodem_io PUBLIC ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/generated)
 target_link_libraries(thixodem_io
@@ -16,3 +19,5 @@ target_link_libraries(thixodem_io
 # K2: the kinetics scenario reader fills kinetics/ structs and uses its paper series.
 target_link_libraries(thixodem_io PUBLIC thixodem_kinetics)
 add_dependencies(thixodem_io thixodem_version_header)
+# O: the DEM scene reader builds dem::World; the DEM output writer reads it.
+target_link_libraries(thixodem_io PUBLIC thixodem_dem)

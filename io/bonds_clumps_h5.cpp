@@ -1,4 +1,4 @@
-// HDF5/XDMF of bonds and clumps (format in io/bonds_clumps_h5.hpp, docs/BONDS_CLUMPS.md §10).
+// HDF5/XDMF of bonds and clumps (format in io/bonds_clumps_h5.hpp, docs/BONDS_CLUMPS.md §7.10).
 #include "io/bonds_clumps_h5.hpp"
 
 #include <cstdio>
@@ -441,6 +441,23 @@ BondsClumpsCheckpoint load_bonds_clumps_checkpoint(const std::filesystem::path& 
   H5::H5File f(file.string(), H5F_ACC_RDONLY);
   const H5::Group root = f.openGroup("/");
   return read_bonds_clumps(root);
+}
+
+// ---- the DemOutput hook -------------------------------------------------------------------
+
+DemSnapshotXdmf BondsClumpsSnapshotHook::write(H5::Group& snapshot, const dem::World& world,
+                                               const std::string& h5_name,
+                                               const std::string& snapshot_path,
+                                               std::size_t particles) {
+  DemSnapshotXdmf x;
+  if (net_) {
+    write_bond_network(snapshot, world, *net_, ParticleRows::by_id);
+    write_break_log(snapshot, *net_);
+    x.grids = xdmf_bond_network_grid(h5_name, snapshot_path + "/bonds",
+                                     snapshot_path + "/position_m", particles, net_->size());
+  }
+  if (clumps_) write_clumps(snapshot, world, *clumps_);
+  return x;
 }
 
 // ---- XDMF -----------------------------------------------------------------------------------

@@ -4,7 +4,7 @@
 // One group format serves both the snapshots and the checkpoint: a snapshot's "bonds" and
 // "clumps" groups hold the complete state (every BondState field, the law, every ClumpBody
 // field), so any snapshot can restart the bond/clump part bit-exactly, plus derived fields for
-// viewing (stresses, ratios, ω, the polyline connectivity). docs/BONDS_CLUMPS.md §10 lists every
+// viewing (stresses, ratios, ω, the polyline connectivity). docs/BONDS_CLUMPS.md §7.10 lists every
 // dataset with its unit.
 //
 //   <parent>/bonds/       id_i, id_j (uint32, persistent ids; n from i to j), nodes (B×2 uint32,
@@ -31,6 +31,7 @@
 
 #include "dem/bond_network.hpp"
 #include "dem/clump_system.hpp"
+#include "io/dem_output.hpp"
 
 namespace thixodem::dem {
 class World;
@@ -81,5 +82,23 @@ std::string xdmf_bond_network_grid(const std::string& h5_file, const std::string
 std::string xdmf_particle_state_attributes(const std::string& h5_file,
                                            const std::string& particles_group,
                                            std::size_t particle_count);
+
+// The snapshot hook for io/dem_output.hpp's DemOutput (add_hook): each snapshot group
+// /snapshots/NNNNNN gets "bonds", "break_log" (the whole log so far) and "clumps", and the
+// XDMF time step gets the bond network grid over the snapshot's position_m (rows by persistent
+// id, as DemOutput writes them). Particle state colour needs nothing more: DemOutput already
+// writes class_id and clump per particle and lists them as attributes.
+class BondsClumpsSnapshotHook final : public DemSnapshotHook {
+ public:
+  // Either may be null. Not owned; they must outlive the output.
+  BondsClumpsSnapshotHook(const dem::BondNetwork* net, const dem::ClumpSystem* clumps)
+      : net_(net), clumps_(clumps) {}
+  DemSnapshotXdmf write(H5::Group& snapshot, const dem::World& world, const std::string& h5_name,
+                        const std::string& snapshot_path, std::size_t particles) override;
+
+ private:
+  const dem::BondNetwork* net_;
+  const dem::ClumpSystem* clumps_;
+};
 
 }  // namespace thixodem::io

@@ -192,6 +192,8 @@ KineticsScenario parse_kinetics_scenario(std::string text, std::string source_na
     sc.ode.hydration_draw =
         ode->string_or("hydration_draw", sc.ode.hydration_draw, {"flocculated", "proportional"});
     sc.ode.rtol = ode->number_or("rtol", sc.ode.rtol, NumberRange{0.0, false, 1.0, false, "a relative tolerance in (0, 1)"});
+    sc.ode.closed_form_rests = ode->boolean_or("closed_form_rests", sc.ode.closed_form_rests);
+    sc.ode.closed_form_shear = ode->boolean_or("closed_form_shear", sc.ode.closed_form_shear);
     sc.ode.atol = ode->number_or("atol", sc.ode.atol, NumberRange{0.0, false, 1.0, false, "an absolute tolerance in (0, 1) (on fractions N_x/N)"});
     ode->finish();
   }

@@ -21,6 +21,9 @@ struct KineticsOdeSettings {
   std::string hydration_draw = "flocculated"; // "flocculated" (reproduces Eqs 1/3/4) | "proportional"
   double rtol = 1e-8;
   double atol = 1e-14;                        // on fractions x = N_•/N (audit D8: <= 1e-14)
+  // Exact segment solutions where they apply (fall back to CVODE where not; docs/KINETICS.md):
+  bool closed_form_rests = true;    // rest segments: Brownian + hydration closed form
+  bool closed_form_shear = false;   // constant-shear segments with reflocculation (Airy functions)
 };
 
 // [output]: which times get a row, and the discrete-particle total of Eq 15.

@@ -63,7 +63,7 @@ void check_bookkeeping(const World& w, const BondNetwork& net) {
 
 }  // namespace
 
-TEST_CASE("engine: bonded pair under slow tension follows F = k_n stretch, breaks at sigma_c, then behaves as unbonded") {
+TEST_CASE("engine: bonded pair under slow tension follows F = k_n stretch and breaks at sigma_c then behaves as unbonded") {
   const BondLaw law = bond_test::series1_law();
   const Vec3 n = bond_test::oblique_normal();
   World w(quiet_config(1e-5), bench_contact(), bench_contact());
@@ -307,7 +307,7 @@ TEST_CASE("engine: bond critical time step includes the contact springs in paral
   CHECK(net.critical_time_step(w) < expected);
 }
 
-TEST_CASE("engine: bond creation refuses unknown, identical, clumped, already bonded and unlisted pairs") {
+TEST_CASE("engine: bond creation refuses unknown or identical or clumped or already bonded or unlisted pairs") {
   const BondLaw law = bond_test::series1_law();
   World w(quiet_config(1e-5), bench_contact(), bench_contact());
   w.add_particle(Vec3(0.010, 0.01, 0.01), 1.5e-3, 2897.0);
@@ -413,4 +413,99 @@ TEST_CASE("engine: a bonded pair pulled beyond the neighbour list reach stays bo
     w.step();
     CHECK(w.particles().force[w.index_of(1)].norm() == 0.0);
   }
+}
+
+namespace {
+// Emulates the engine's contact pass evaluating the bonds through BondPassPolicy: the pair loop
+// of dem/contact_pass.cpp with its kinematics formulas, over the bonded list entries.
+class ContactPassEmulation final : public StepExtension {
+ public:
+  explicit ContactPassEmulation(BondNetwork& net) : net_(net) {}
+  void add_forces(World& w, ForceBuffers& buffers) override {
+    const BondPassPolicy policy = net_.contact_pass_policy(buffers.threads());
+    const PairList& l = w.pair_list();
+    const Particles& p = w.particles();
+    Vec3* F = buffers.force[0].data();
+    Vec3* T = buffers.torque[0].data();
+    for (std::uint32_t i = 0; i + 1 < l.offset.size(); ++i)
+      for (std::uint32_t e = l.offset[i]; e < l.offset[i + 1]; ++e) {
+        if (l.state[e] != PairState::bonded) continue;
+        const std::uint32_t j = l.j[e];
+        const Vec3 dx = p.x[j] - p.x[i];
+        const double dist = std::sqrt(dx.squaredNorm());
+        PairKinematics k;
+        k.i = i;
+        k.j = j;
+        k.distance = dist;
+        k.n = dx * (1.0 / dist);
+        k.overlap = p.radius[i] + p.radius[j] - dist;
+        k.arm_i = p.radius[i] - 0.5 * k.overlap;
+        k.arm_j = p.radius[j] - 0.5 * k.overlap;
+        k.omega_i = p.omega[i];
+        k.omega_j = p.omega[j];
+        k.v_rel = (p.v[j] - p.v[i]) - (k.arm_i * p.omega[i] + k.arm_j * p.omega[j]).cross(k.n);
+        k.dt = w.dt_s();
+        PairLoad load;
+        policy.apply(l.law_slot[e], k, 0, load);
+        F[j] += load.force_j;
+        F[i] -= load.force_j;
+        T[i] += load.torque_i;
+        T[j] += load.torque_j;
+      }
+  }
+
+ private:
+  BondNetwork& net_;
+};
+}  // namespace
+
+TEST_CASE("engine: the contact-pass policy gives the bonds exactly what the bond pass gives them") {
+  BondLaw law = bond_test::series1_law();
+  law.tau_c = 2.0;  // some bonds break in the first step: the queues are compared too
+  struct Run {
+    World w{engine_test::pile_config(1), bench_contact(), bench_contact()};
+    BondNetwork net;
+    ContactPassEmulation emulation{net};
+    explicit Run(const BondLaw& l) : net(l) {}
+  };
+  Run a(law), b(law);
+  for (Run* r : {&a, &b}) {
+    engine_test::add_lattice_block(r->w, 5, 5, 3, 1e-3, 5);
+    if (r == &b) r->w.add_extension(&r->emulation);  // before the network, as the contact pass
+    r->w.add_extension(&r->net);
+    r->w.initialize();
+    // bond every touching pair, half of them given in the other order: their bond frame is
+    // then the mirror of the pass's (i < j) frame
+    std::vector<IdPair> pairs;
+    bool flip = false;
+    for (const ContactInfo& c : r->w.contacts())
+      if (c.overlap > 0.0) pairs.push_back(flip ? IdPair{c.id_j, c.id_i} : IdPair{c.id_i, c.id_j}), flip = !flip;
+    REQUIRE(r->net.create_bonds(r->w, pairs).created == pairs.size());
+  }
+  b.net.set_evaluated_in_contact_pass(true);
+  std::size_t mirrored = 0;
+  for (const BondState& s : b.net.bonds()) mirrored += s.i > s.j;
+  REQUIRE(mirrored > 20);
+  a.w.step();
+  b.w.step();
+  // the bonds' new state depends only on this step's kinematics: bit-identical
+  REQUIRE(a.net.size() == b.net.size());
+  for (std::size_t s = 0; s < a.net.size(); ++s) {
+    const BondState &x = a.net.bonds()[s], &y = b.net.bonds()[s];
+    REQUIRE(x.i == y.i);
+    REQUIRE(x.F_n == y.F_n);
+    REQUIRE(x.F_s == y.F_s);
+    REQUIRE(x.M_n == y.M_n);
+    REQUIRE(x.M_s == y.M_s);
+    REQUIRE(x.normal == y.normal);
+  }
+  CHECK(a.net.break_log() == b.net.break_log());
+  CHECK(!a.net.break_log().empty());
+  // particle loads: the same sums in another order
+  double worst = 0.0, scale = 0.0;
+  for (std::size_t i = 0; i < a.w.particles().size(); ++i) {
+    worst = std::max(worst, (a.w.particles().force[i] - b.w.particles().force[i]).norm());
+    scale = std::max(scale, a.w.particles().force[i].norm());
+  }
+  CHECK(worst <= 1e-13 * scale);
 }

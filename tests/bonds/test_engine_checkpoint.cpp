@@ -5,6 +5,7 @@
 #include <H5Cpp.h>
 
 #include <filesystem>
+#include <fstream>
 #include <memory>
 #include <regex>
 #include <sstream>
@@ -189,7 +190,7 @@ TEST_CASE("engine: bonds and clumps are deterministic with 1 and with 2 threads"
   CHECK(worst < 1e-6);
 }
 
-TEST_CASE("engine: bond network, break log, clumps and particle state in an HDF5 snapshot with its XDMF grid") {
+TEST_CASE("engine: bond network and break log and clumps and particle state in an HDF5 snapshot with its XDMF grid") {
   auto s = make_scene(1);
   s->w->advance(100);
   const World& w = *s->w;
@@ -276,4 +277,53 @@ TEST_CASE("engine: bond network, break log, clumps and particle state in an HDF5
   CHECK(same_bodies(back.clumps->bodies, s->clumps->bodies()));
   f.close();
   std::filesystem::remove(file);
+}
+
+TEST_CASE("engine: the snapshot hook puts bonds and clumps into the DEM output and the bond network into its XDMF") {
+  auto s = make_scene(1);
+  s->w->advance(50);
+  const std::filesystem::path dir = temp_file("dem_output");
+  std::filesystem::remove_all(dir);
+  thixodem::io::BondsClumpsSnapshotHook hook(s->net.get(), s->clumps.get());
+  thixodem::io::DemOutputFiles files;
+  std::size_t bonds_at_last = 0;
+  {
+    thixodem::io::DemOutput out(dir, *s->w, thixodem::io::DemOutputInfo{});
+    out.add_hook(&hook);
+    out.snapshot(*s->w);
+    s->w->advance(50);
+    out.record(*s->w);
+    bonds_at_last = s->net->size();
+    out.snapshot(*s->w);
+    files = out.finish(*s->w);
+  }
+  REQUIRE(bonds_at_last > 0);
+  std::ifstream in(files.xdmf);
+  std::stringstream text;
+  text << in.rdbuf();
+  const std::string xml = text.str();
+  CHECK(xml.find("TopologyType=\"Polyline\"") != std::string::npos);
+  // every bond-grid DataItem names a dataset of the final file with the stated dimensions
+  H5::H5File f(files.h5.string(), H5F_ACC_RDONLY);
+  const std::regex item("Dimensions=\"([0-9 ]+)\"[^>]*>" + files.h5.filename().string() +
+                        ":(/snapshots/[0-9]+/(bonds/[A-Za-z_]+|position_m))</DataItem>");
+  std::size_t items = 0;
+  for (auto it = std::sregex_iterator(xml.begin(), xml.end(), item); it != std::sregex_iterator(); ++it) {
+    ++items;
+    const H5::DataSpace sp = f.openDataSet((*it)[2]).getSpace();
+    hsize_t dims[2] = {0, 0};
+    const int rank = sp.getSimpleExtentDims(dims);
+    CHECK((rank == 2 ? std::to_string(dims[0]) + " " + std::to_string(dims[1]) : std::to_string(dims[0])) ==
+          std::string((*it)[1]));
+  }
+  CHECK(items >= 14);  // two snapshots × (topology, geometry, 5 attributes): the 2nd snapshot's
+  const thixodem::io::BondsClumpsCheckpoint back =
+      thixodem::io::read_bonds_clumps(f.openGroup("/snapshots/000001"));
+  REQUIRE(back.bonds);
+  CHECK(back.bonds->bonds.size() == bonds_at_last);
+  CHECK(same_bonds(back.bonds->bonds, s->net->checkpoint(*s->w).bonds));
+  REQUIRE(back.clumps);
+  CHECK(same_bodies(back.clumps->bodies, s->clumps->bodies()));
+  f.close();
+  std::filesystem::remove_all(dir);
 }

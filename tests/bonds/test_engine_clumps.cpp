@@ -47,7 +47,7 @@ std::vector<std::uint32_t> touching_cluster(const World& w, std::uint32_t seed_i
 
 }  // namespace
 
-TEST_CASE("engine: a one-sphere clump bounces, rolls and spins on the floor exactly like the free sphere") {
+TEST_CASE("engine: a one-sphere clump bounces and rolls and spins on the floor exactly like the free sphere") {
   World w(falling_config(), bench_contact(), bench_contact());
   const double r = 2e-3;
   const Vec3 v0(0.05, -0.02, 0.0), w0(10.0, 30.0, 20.0);
@@ -197,7 +197,7 @@ TEST_CASE("engine: linear and angular momentum survive merges inside a running w
   CHECK(worst_L < 1e-13);
 }
 
-TEST_CASE("engine: no listed pair and no contact between members of a clump, and bonds inside it end") {
+TEST_CASE("engine: no listed pair and no contact between members of a clump and bonds inside it end") {
   World w(engine_test::pile_config(1), bench_contact(), bench_contact());
   engine_test::add_box_pile(w, 120, 3);
   BondNetwork net(bond_test::series1_law());

@@ -3,12 +3,14 @@
 // allocations; the count is read around loops that contain no Catch2 macro.
 #include "bond_test_support.hpp"
 #include "clump_test_support.hpp"
+#include "engine_test_support.hpp"
 
 #include <catch2/catch.hpp>
 
 #include <atomic>
 #include <cstdlib>
 #include <new>
+#include <limits>
 #include <random>
 
 namespace {
@@ -85,4 +87,60 @@ TEST_CASE("division-free break test agrees with the stresses of bond_stress") {
   CHECK(tensile < 19000);
   CHECK(shear > 1000);
   CHECK(shear < 19000);
+}
+
+TEST_CASE("the bond pass without roots agrees with bond_break_mode away from the threshold") {
+  const BondLaw law = bond_test::series1_law();
+  const Eigen::Vector3d n = bond_test::oblique_normal();
+  BondState b = create_bond(0, 1, 1.5e-3, 3e-3, n, 0.0, law);
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  int agree = 0, fired = 0;
+  for (int k = 0; k < 20000; ++k) {
+    b.F_n = 1.2 * u(rng) * law.sigma_c * b.area;
+    b.M_s = 0.6 * law.sigma_c * b.I / b.radius * u(rng) * bond_test::perpendicular_to(n);
+    b.F_s = 0.7 * law.tau_c * b.area * u(rng) * n.cross(bond_test::perpendicular_to(n));
+    b.M_n = 0.7 * u(rng) * law.tau_c * b.J / b.radius;
+    const BondStress s = bond_stress(b, law);
+    if (std::abs(s.sigma_ratio - 1.0) < 1e-12 || std::abs(s.tau_ratio - 1.0) < 1e-12) continue;
+    REQUIRE(bond_meets_strength(b, law) == (bond_break_mode(b, law) != BreakMode::none));
+    fired += bond_meets_strength(b, law) ? 1 : 0;
+    ++agree;
+  }
+  CHECK(agree > 19000);
+  CHECK(fired > 2000);
+  CHECK(fired < 18000);
+  BondLaw unbreakable = law;
+  unbreakable.sigma_c = unbreakable.tau_c = std::numeric_limits<double>::infinity();
+  CHECK_FALSE(bond_meets_strength(b, unbreakable));
+}
+
+TEST_CASE("engine: the bond pass and the clump hooks allocate nothing once running") {
+  BondLaw law = bond_test::series1_law();
+  law.sigma_c = law.tau_c = std::numeric_limits<double>::infinity();
+  World w(engine_test::pile_config(1), engine_test::bench_contact(), engine_test::bench_contact());
+  engine_test::add_lattice_block(w, 5, 5, 3, 1e-3, 2);
+  BondNetwork net(law);
+  ClumpSystem clumps;
+  w.add_extension(&net);
+  w.add_extension(&clumps);
+  w.initialize();
+  REQUIRE(bond_all_touching_pairs(w, net) > 100);
+  const std::vector<std::uint32_t> a{0, 1, 2}, b{10, 11};
+  clumps.merge(w, a);
+  clumps.merge(w, b);
+  w.advance(20);
+  ForceBuffers buffers;
+  buffers.force.assign(1, std::vector<Vec3>(w.particles().size(), Vec3::Zero()));
+  buffers.torque = buffers.force;
+  const long before = allocations.load();
+  for (int k = 0; k < 200; ++k) {
+    clumps.after_drift(w);
+    net.add_forces(w, buffers);
+    clumps.after_kick(w);
+    net.end_of_step(w);
+  }
+  const long during = allocations.load() - before;
+  CHECK(during == 0);
+  CHECK(net.size() > 100);
 }

@@ -11,6 +11,8 @@
 #include "io/input_error.hpp"
 #include "io/scenario_kinetics.hpp"
 #include "kinetics/paper_series.hpp"
+#include "kinetics/population_ode.hpp"
+#include "kinetics/rates.hpp"
 
 using thixodem::io::InputError;
 using thixodem::io::KineticsScenario;
@@ -302,4 +304,38 @@ TEST_CASE("bundled default scene: series 1 and 5 min rest and then the 9-level v
     CHECK(s.duration_s == 30.0);
     CHECK(s.shear_rate_start_per_s == Approx(4.0 * std::numbers::pi * rpm[i] / 60.0));
   }
+}
+
+TEST_CASE("scenario: closed-form segment options reach the integrator and agree with CVODE") {
+  const std::string base =
+      "series = 1\nt_start_min = 5\n"
+      "[[schedule]]\nduration_s = 30\nshear_rate_per_s = 2\n"
+      "[[schedule]]\nduration_s = 60\n"
+      "[[schedule]]\nduration_s = 30\nshear_rate_per_s = 10\n";
+  const KineticsScenario defaults = parse_kinetics_scenario(base, "ok.toml");
+  CHECK(defaults.ode.closed_form_rests);
+  CHECK_FALSE(defaults.ode.closed_form_shear);
+  const KineticsScenario exact = parse_kinetics_scenario(
+      base + "[ode]\nclosed_form_shear = true\nclosed_form_rests = true\n", "ok.toml");
+  CHECK(exact.ode.closed_form_shear);
+  const KineticsScenario ode_only = parse_kinetics_scenario(
+      base + "[ode]\nclosed_form_rests = false\nrtol = 1e-11\natol = 1e-16\n", "ok.toml");
+  CHECK_FALSE(ode_only.ode.closed_form_rests);
+
+  auto run = [](const KineticsScenario& sc) {
+    kin::PopulationOptions o;
+    o.closed_form_rests = sc.ode.closed_form_rests;
+    o.closed_form_shear = sc.ode.closed_form_shear;
+    o.rtol = sc.ode.rtol;
+    o.atol = sc.ode.atol;
+    kin::PopulationIntegrator integ(kin::derive_rates(sc.parameters), o);
+    return integ.final_state(sc.schedule);
+  };
+  const auto a = run(exact);
+  const auto b = run(ode_only);
+  CHECK(a.x_f == Approx(b.x_f).margin(1e-9));
+  CHECK(a.x_d == Approx(b.x_d).margin(1e-9));
+  CHECK(a.x_h == Approx(b.x_h).margin(1e-12));
+  CHECK_THROWS_AS(parse_kinetics_scenario(base + "[ode]\nclosed_form_shear = 1\n", "bad.toml"),
+                  InputError);
 }

@@ -1,1 +1,15 @@
-# DEM engine tests arrive with the engine (issue 3).
+# DEM engine tests (issue 3): analytic targets, hard cases, bad input, outputs. Each case runs
+# well under 2 s in a Release build.
+add_executable(test_dem
+  test_contact_law.cpp
+  test_impacts.cpp
+  test_friction.cpp
+  test_conservation.cpp
+  test_walls.cpp
+  test_timestep.cpp
+  test_hard_cases.cpp
+  test_bad_input.cpp
+  test_neighbors.cpp
+)
+target_link_libraries(test_dem PRIVATE thixodem_dem Catch2::Catch2WithMain thixodem_warnings)
+catch_discover_tests(test_dem TEST_PREFIX "dem: ")

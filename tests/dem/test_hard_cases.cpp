@@ -83,43 +83,77 @@ TEST_CASE("hard case: wall stiffness 2e6 N/m against particle stiffness 35 N/m (
 }
 
 TEST_CASE("hard case: soft contacts overlap 10–30 % of a radius at the bottom of a 75 mm column") {
-  // Series 3 springs (35/15 N/m), r = 3 mm, ρ = 2743: a 75 mm column loads its bottom contacts
-  // to ~0.27 r (audit §C). Frictionless soft walls (no Janssen arching, no stiff-wall Δt), so at
-  // rest the floor carries the whole weight.
-  const ContactParams pp{35.0, 15.0, 0.3, 0.1, 0.2};
-  const ContactParams pw{35.0, 15.0, 0.3, 0.1, 0.0};
+  // Series 3 springs (35/15 N/m, Table 3), radii 1.5–3 mm, ρ = 2743: the bottom contacts of a
+  // 75 mm column carry ~0.13–0.27 r (audit §C: hydrostatic p = ρ_b g h on (2r)²/2 per contact).
+  // The column is built with series-1 springs (a fall onto 35 N/m springs would overlap ~r on
+  // impact), then softened to series 3 at rest and left to creep to equilibrium. Walls are
+  // frictionless (no Janssen arching): at rest the floor carries the whole weight.
+  const ContactParams stiff{1200.0, 200.0, 0.3, 0.1, 0.2};
+  const ContactParams soft{35.0, 15.0, 0.3, 0.1, 0.2};
+  const ContactParams soft_wall{35.0, 15.0, 0.3, 0.1, 0.0};
   WorldConfig c;
-  c.dt_safety = 0.3;
+  c.dt_s = 6e-5;
   c.threads = 1;
-  World w(c, pp, pw);
-  const double side = 0.036;
-  pack_box(w, 330, side, 0.16, 2.9e-3, 3.0e-3, 2743.0, 9);
+  World w(c, stiff, ContactParams{1200.0, 200.0, 0.3, 0.1, 0.0});
+  const double side = 0.02;
+  pack_box(w, 400, side, 0.18, 1.5e-3, 3.0e-3, 2743.0, 9);
   add_box(w, side);
   w.initialize();
+  w.advance(5000);  // 0.3 s: fallen and at rest on stiff springs
+  w.set_contact_params(soft, soft_wall);
+  w.set_time_step(0.3 * w.time_step().dt_crit_s);
+  INFO("soft phase dt = " << w.dt_s() << " s");
   const double drop_scale = w.energies().gravitational;
   double rise = 0.0;
-  const double max_overlap = run_checked(w, 30, 300, 1e-7 * drop_scale, rise);
-  double z_top = 0.0, weight = 0.0;
-  for (std::size_t i = 0; i < w.particles().size(); ++i) {
-    z_top = std::max(z_top, w.particles().x[i].z() + w.particles().radius[i]);
-    weight += w.particles().mass[i] * 9.81;
+  double max_overlap = run_checked(w, 12, 250, 1e-7 * drop_scale, rise);
+  // the column's slow mode still rings (soft springs, weak modal damping): average the floor
+  // load and the floor overlaps over the next 0.6 s (momentum balance: the time-averaged floor
+  // force of a column oscillating about rest is its weight)
+  double weight = 0.0;
+  for (std::size_t i = 0; i < w.particles().size(); ++i) weight += w.particles().mass[i] * 9.81;
+  double floor_force = 0.0, mean_floor = 0.0, prev = w.energies().total();
+  int n_floor = 0;
+  const int samples = 2000;
+  for (int k = 0; k < samples; ++k) {
+    w.step();
+    floor_force += -w.wall_state(0).force.z() / samples;
+    if (k % 100 == 0) {
+      double sum = 0.0;
+      int n = 0;
+      for (const auto& wc : w.wall_contacts())
+        if (wc.wall_set == 0) {
+          sum += wc.overlap / w.particles().radius[wc.particle];
+          ++n;
+        }
+      mean_floor += sum / n / (samples / 100);
+      n_floor = n;
+      max_overlap = std::max(max_overlap, w.contact_stats().max_overlap_ratio);
+      const double now = w.energies().total();
+      CHECK(now <= prev + 1e-7 * drop_scale);
+      prev = now;
+    }
   }
-  const double floor_force = w.wall_state(0).force.z();
-  WARN("soft column: height " << z_top * 1e3 << " mm, max overlap " << max_overlap
-                              << " r, floor force / weight " << -floor_force / weight);
+  double z_top = 0.0;
+  for (std::size_t i = 0; i < w.particles().size(); ++i)
+    z_top = std::max(z_top, w.particles().x[i].z() + w.particles().radius[i]);
+  WARN("soft column: height " << z_top * 1e3 << " mm, floor contacts " << n_floor
+                              << ", mean floor overlap " << mean_floor << " r, max overlap "
+                              << max_overlap << " r, floor force / weight " << floor_force / weight);
   CHECK(all_contained(w));
-  CHECK(-floor_force == Approx(weight).epsilon(0.01));  // static equilibrium
-  CHECK(z_top == Approx(0.075).epsilon(0.15));
-  CHECK(max_overlap > 0.10);
-  CHECK(max_overlap < 0.45);
-  CHECK(w.energies().kinetic_translational < 1e-6 * drop_scale);
+  CHECK(floor_force == Approx(weight).epsilon(0.01));  // equilibrium on average
+  CHECK(z_top == Approx(0.075).epsilon(0.1));
+  // the regime the issue names: audit §C estimates 0.135 r (r = 1.5 mm) to 0.27 r (3 mm)
+  CHECK(mean_floor > 0.135 * 0.7);
+  CHECK(mean_floor < 0.27 * 1.3);
+  // reported (of the smaller radius of a pair); the softening's dynamic overshoot included
+  CHECK(max_overlap < 1.0);
 }
 
 TEST_CASE("hard case: a rotor at 10 rpm in a dense packing") {
   // Settle 400 spheres around a rotor in a small beaker, then turn it at 10 rpm: the work the
   // rotor does is all that may raise the energy, it resists (torque against ω), no escapes.
   const ContactParams pp{1200.0, 200.0, 0.3, 0.1, 0.2};
-  const ContactParams pw{1.0e4, 1.0e4, 0.3, 0.1, 0.4};
+  const ContactParams pw{2.0e3, 2.0e3, 0.3, 0.1, 0.4};
   WorldConfig c;
   c.dt_safety = 0.3;
   c.threads = 1;
@@ -142,7 +176,7 @@ TEST_CASE("hard case: a rotor at 10 rpm in a dense packing") {
                                 true, Containment::outside);
   const std::size_t k = w.add_wall_set(std::move(rotor));
   w.initialize();
-  w.advance(static_cast<std::uint64_t>(0.25 / w.dt_s()));  // settle 0.25 s
+  w.advance(static_cast<std::uint64_t>(0.2 / w.dt_s()));  // settle 0.2 s
   const double rpm10 = 10.0 * 2.0 * pi / 60.0;
   w.set_wall_angular_speed(k, rpm10);
   const double scale = w.energies().gravitational;

@@ -1,6 +1,8 @@
 // Normal impacts against the analytic solution of the linear spring-dashpot with the engine's
 // no-tension rule: overlap δ(t) = (v0/ω_d) e^{−ζω0 t} sin ω_d t until the normal force
 // k δ + c δ' vanishes (contact_params.hpp: restitution_no_tension, contact_duration_no_tension).
+// The duration is that of the force; the spheres still overlap geometrically for a moment
+// after it, while they fly apart at the rebound speed.
 #include "dem_test_support.hpp"
 
 #include "dem/contact_params.hpp"
@@ -29,7 +31,8 @@ ImpactResult pair_impact(double r1, double r2, const ContactParams& p, double v_
     const std::size_t a = w.index_of(0), b = w.index_of(1);
     return P.v[b].x() - P.v[a].x();
   };
-  auto touching = [&] { return w.contact_stats().particle_particle > 0; };
+  // the contact lasts while the (no-tension) normal force acts: P.force is the total load
+  auto touching = [&] { return P.force[0].norm() > 0.0; };
   run_until(w, 100000, touching);
   const double t0 = w.time_s();
   run_until(w, 100000, [&] { return !touching(); });
@@ -84,7 +87,7 @@ ImpactResult wall_impact(WallSet wall, const Vec3& start, const Vec3& velocity, 
   w.add_particle(start, r, rho_s1, velocity);
   w.add_wall_set(std::move(wall));
   w.initialize();
-  auto touching = [&] { return w.contact_stats().particle_wall > 0; };
+  auto touching = [&] { return w.particles().force[0].norm() > 0.0; };
   run_until(w, 200000, touching);
   const double t0 = w.time_s();
   run_until(w, 200000, [&] { return !touching(); });

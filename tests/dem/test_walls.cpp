@@ -112,6 +112,38 @@ TEST_CASE("rotating cylinder dragging a particle: torque = −f^w m g ρ while i
   CHECK(w.wall_state(k).power == Approx(mu * m * g * omega * rho).epsilon(1e-2));
 }
 
+TEST_CASE("a rotating 32-facet disc rotor drags a particle like the analytic cap") {
+  // The same kinetic-friction torque as above, from the top face of make_disc_rotor (8 sides,
+  // 32 triangles) turning about its own axis: here the facets themselves move (their vertices
+  // are re-placed every step and the lists are rebuilt as they sweep past the particle).
+  const double r = 2.0e-3, m = mass_of(r), g = 9.81, mu = 0.4, omega = 50.0, rho = 0.008;
+  const ContactParams pp{1200.0, 200.0, 0.3, 0.0, 0.2};
+  const ContactParams pw{2.0e4, 2.0e4, 0.5, 0.5, mu};
+  WorldConfig c = quiet_config(2e-6, Vec3(-0.03, -0.03, -0.01), Vec3(0.03, 0.03, 0.05));
+  c.gravity = Vec3(0, 0, -g);
+  World w(c, pp, pw);
+  const double thickness = 0.0016, z_top = 0.01 + 0.5 * thickness;
+  const double delta_eq = m * g / pw.k_n;
+  // on a ray between two face-triangle edges (angle π/8), well inside the octagon
+  const double a = std::numbers::pi / 8;
+  w.add_particle(Vec3(rho * std::cos(a), rho * std::sin(a), z_top + r - delta_eq), r, rho_s1);
+  WallSet disc = make_disc_rotor("disc", Vec3(0, 0, 0.01), Vec3::UnitZ(), 0.0175, thickness, 8);
+  disc.motion.omega_t_s = {0.0};
+  disc.motion.omega_rad_s = {omega};
+  const std::size_t k = w.add_wall_set(std::move(disc));
+  w.initialize();
+  w.advance(500);
+  double torque = 0.0;
+  const int n = 1000;
+  for (int s = 0; s < n; ++s) {
+    w.step();
+    torque += w.wall_state(k).torque.z() / n;
+  }
+  CHECK(torque == Approx(-mu * m * g * rho).epsilon(5e-3));
+  CHECK(w.wall_state(k).angle == Approx(omega * w.time_s()).epsilon(1e-12));
+  CHECK(w.rebuild_count() > 1);  // the moving facets trigger rebuilds
+}
+
 TEST_CASE("prescribed motion: angular-speed table and a lifting cone") {
   WallMotion m;
   m.omega_t_s = {0.0, 30.0, 30.0, 60.0};

@@ -1,1 +1,1 @@
-# DEM engine physics tests (issue 3) arrive here.
+# DEM physics tests of a second author (analytic targets) arrive here; tests/dem holds the engine suite.

@@ -1,0 +1,7 @@
+# DEM engine benchmarks (issue 3). Executables only, never ctest tests:
+#   bench_dem          the standard scene (bench/peers/run_peers.sh runs it beside LAMMPS/LIGGGHTS)
+#   bench_dem_scaling  cost per particle-step from 1e3 to 1e6 particles (the O(N) table)
+add_executable(bench_dem bench_dem.cpp)
+target_link_libraries(bench_dem PRIVATE thixodem_dem thixodem_warnings)
+add_executable(bench_dem_scaling bench_dem_scaling.cpp)
+target_link_libraries(bench_dem_scaling PRIVATE thixodem_dem thixodem_warnings)
