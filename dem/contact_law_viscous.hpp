@@ -24,8 +24,9 @@
 //    time step; rescaling to the old length is the "rotated into the current tangent plane"
 //    rule of the issue (first-order in the rotation, exact in length).
 //  * On slip the spring is set to the Coulomb force alone (ξ = −F_t/k_s), not to
-//    −(F_t + c_s v_t)/k_s: the spring then never stores more elastic energy than the friction
-//    limit allows, μ²f_n²/(2k_s), whatever the dashpot does.
+//    −(F_t + c_s v_t)/k_s, and capped at its trial length (the length before the reset): the
+//    spring then never stores more elastic energy than the friction limit allows,
+//    μ²f_n²/(2k_s), nor more than the displacement put into it, whatever the dashpots do.
 #include <cmath>
 
 #include "dem/contact_params.hpp"
@@ -115,9 +116,21 @@ inline void viscous_contact(double nx, double ny, double nz, double delta, doubl
     ftx *= f;
     fty *= f;
     ftz *= f;
+    const double trial2 = xi[0] * xi[0] + xi[1] * xi[1] + xi[2] * xi[2];
     xi[0] = -c.inv_k_s * ftx;
     xi[1] = -c.inv_k_s * fty;
     xi[2] = -c.inv_k_s * ftz;
+    // Never lengthen the spring on slip: when the dashpots (normal or tangential) raise the
+    // Coulomb limit above the spring's own force, −F_t/k_s is longer than the displacement
+    // actually stretched it, and that stores elastic energy no force paid for
+    // (tests/dem_physics: the series-3 column gained 2e-7 J in one step without it).
+    const double reset2 = xi[0] * xi[0] + xi[1] * xi[1] + xi[2] * xi[2];
+    if (reset2 > trial2) {
+      const double shrink = std::sqrt(trial2 / reset2);
+      xi[0] *= shrink;
+      xi[1] *= shrink;
+      xi[2] *= shrink;
+    }
   }
 }
 

@@ -485,6 +485,7 @@ void World::reduce_and_kick(bool do_kick) {
 #pragma omp parallel num_threads(threads_)
   {
     bool bad = false;
+    std::size_t first_state = static_cast<std::size_t>(-1), first_load = static_cast<std::size_t>(-1);
 #pragma omp for schedule(static)
     for (std::int64_t k = 0; k < n; ++k) {
       Vec3 f = m[k] * gvec + bf[0][k];
@@ -499,28 +500,46 @@ void World::reduce_and_kick(bool do_kick) {
       }
       F[k] = f;
       T[k] = t;
+      // one sum each catches any NaN/Inf (NaN and ±Inf propagate through +): the state the
+      // contact pass saw, and the loads it produced (a NaN born in one particle reaches its
+      // contact partners' loads in the same step; check_finite names where it was born)
+      const double s_state = x[k].sum() + v[k].sum() + w[k].sum();
+      const double s_load = f.sum() + t.sum();
+      if (!std::isfinite(s_state + s_load)) {
+        bad = true;
+        const auto kk = static_cast<std::size_t>(k);
+        if (!std::isfinite(s_state)) first_state = std::min(first_state, kk);
+        else first_load = std::min(first_load, kk);
+      }
       if (do_kick && clump[k] < 0) kick(v[k], w[k], f, t, im[k], ii[k], h);
-      // one sum catches any NaN/Inf in the state (NaN and ±Inf propagate through +)
-      const double s = x[k].sum() + v[k].sum() + w[k].sum() + f.sum() + t.sum();
-      bad |= !std::isfinite(s);
     }
-    if (bad) thread_[static_cast<std::size_t>(omp_get_thread_num())].bad = true;
+    ThreadScratch& ts = thread_[static_cast<std::size_t>(omp_get_thread_num())];
+    if (bad) {
+      ts.bad = true;
+      ts.first_bad_state = std::min(ts.first_bad_state, first_state);
+      ts.first_bad_load = std::min(ts.first_bad_load, first_load);
+    }
   }
 }
 
 void World::check_finite() const {
   bool bad = false;
-  for (const auto& ts : thread_) bad |= ts.bad;
-  if (!bad) return;
-  for (std::size_t i = 0; i < p_.size(); ++i) {
-    if (!(finite(p_.x[i]) && finite(p_.v[i]) && finite(p_.omega[i]) && finite(p_.force[i]) &&
-          finite(p_.torque[i]))) {
-      throw SimulationError("non-finite state (NaN/Inf) in particle " + std::to_string(p_.id[i]) +
-                                " at step " + std::to_string(step_) + " (t = " + g(t_) + " s)",
-                            step_, p_.id[i], describe_particle(i));
-    }
+  std::size_t first_state = p_.size(), first_load = p_.size();
+  for (const auto& ts : thread_) {
+    bad |= ts.bad;
+    first_state = std::min(first_state, ts.first_bad_state);
+    first_load = std::min(first_load, ts.first_bad_load);
   }
-  // the sum overflowed although every value is finite: treat as a blow-up too
+  if (!bad) return;
+  // Name the particle where the NaN was born: one whose own state (x, v, ω) was already
+  // non-finite when the contact pass ran; its contact partners only received non-finite loads.
+  const std::size_t i = first_state < p_.size() ? first_state : first_load;
+  if (i < p_.size())
+    throw SimulationError("non-finite state (NaN/Inf) in particle " + std::to_string(p_.id[i]) +
+                              " at step " + std::to_string(step_) + " (t = " + g(t_) + " s)" +
+                              (first_state < p_.size() ? "" : ": its loads (an exploding contact)"),
+                          step_, p_.id[i], describe_particle(i));
+  // the sums overflowed although every value is finite: treat as a blow-up too
   throw SimulationError("state overflow at step " + std::to_string(step_), step_, 0, "");
 }
 
@@ -605,6 +624,7 @@ void World::reduce_kick_drift() {
 #pragma omp parallel num_threads(threads_)
   {
     bool bad = false;
+    std::size_t first_state = static_cast<std::size_t>(-1), first_load = static_cast<std::size_t>(-1);
     double md2 = 0.0;
 #pragma omp for schedule(static)
     for (std::int64_t k = 0; k < n; ++k) {
@@ -620,11 +640,17 @@ void World::reduce_kick_drift() {
       }
       F[k] = f;
       T[k] = t;
-      const bool free_particle = clump[k] < 0;
-      if (free_particle) kick(v[k], w[k], f, t, im[k], ii[k], h);  // end of step n
-      const double s = x[k].sum() + v[k].sum() + w[k].sum() + f.sum() + t.sum();
-      bad |= !std::isfinite(s);
-      if (free_particle) {
+      const double s_state = x[k].sum() + v[k].sum() + w[k].sum();
+      const double s_load = f.sum() + t.sum();
+      if (!std::isfinite(s_state + s_load)) {  // stop before it moves on: reported at this step
+        bad = true;
+        const auto kk = static_cast<std::size_t>(k);
+        if (!std::isfinite(s_state)) first_state = std::min(first_state, kk);
+        else first_load = std::min(first_load, kk);
+        continue;
+      }
+      if (clump[k] < 0) {
+        kick(v[k], w[k], f, t, im[k], ii[k], h);  // end of step n
         kick(v[k], w[k], f, t, im[k], ii[k], h);  // start of step n+1
         drift(x[k], v[k], dt);
       }
@@ -632,7 +658,11 @@ void World::reduce_kick_drift() {
     }
     ThreadScratch& ts = thread_[static_cast<std::size_t>(omp_get_thread_num())];
     ts.max_disp2 = md2;
-    if (bad) ts.bad = true;
+    if (bad) {
+      ts.bad = true;
+      ts.first_bad_state = std::min(ts.first_bad_state, first_state);
+      ts.first_bad_load = std::min(ts.first_bad_load, first_load);
+    }
   }
   double md2 = 0.0;
   for (const auto& ts : thread_) md2 = std::max(md2, ts.max_disp2);

@@ -201,6 +201,8 @@ class World {
   struct alignas(64) ThreadScratch {
     double max_disp2 = 0.0;
     bool bad = false;
+    std::size_t first_bad_state = static_cast<std::size_t>(-1);  // lowest index, x/v/ω non-finite
+    std::size_t first_bad_load = static_cast<std::size_t>(-1);   // lowest index, F/T non-finite
     std::vector<Vec3> wall_force, wall_torque;
     std::vector<double> wall_power;
     std::vector<std::uint32_t> wall_count;

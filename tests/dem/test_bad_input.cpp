@@ -127,6 +127,24 @@ TEST_CASE("a NaN is caught within one step inside advance() too (fused sweep)") 
   }
 }
 
+TEST_CASE("the NaN diagnostic names the particle it was born in, not its contact partners") {
+  // a stack of two spheres on the floor: a NaN spin in the upper one reaches the lower one's
+  // contact force in the same step; the lower one has the smaller index
+  World w = beaker_world();
+  w.add_particle(Vec3(0, 0, 0.002 - 1e-7), 2e-3, rho_s1);
+  w.add_particle(Vec3(0, 0, 0.006 - 3e-7), 2e-3, rho_s1);
+  w.initialize();
+  w.advance(20);
+  w.particles().omega[w.index_of(1)].x() = std::numeric_limits<double>::quiet_NaN();
+  try {
+    w.step();
+    FAIL("no SimulationError");
+  } catch (const SimulationError& e) {
+    CHECK(e.particle_id() == 1);
+    CHECK(std::string(e.what()).find("particle 1 ") != std::string::npos);
+  }
+}
+
 TEST_CASE("an Inf force (exploding contact) is caught the same way") {
   World w = beaker_world();
   w.add_particle(Vec3(0, 0, 0.0021), 2e-3, rho_s1);
