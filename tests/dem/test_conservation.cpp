@@ -119,7 +119,7 @@ TEST_CASE("advance(n) (fused reduction + drift) is bit-identical to n calls of s
   CHECK(a.rebuild_count() == b.rebuild_count());
 }
 
-TEST_CASE("determinism: bit-identical repeats; 1 and 2 threads agree to rounding") {
+TEST_CASE("determinism: bit-identical repeats, and 1 vs 2 threads agree to rounding") {
   const auto a1 = run_cloud(1, 400), b1 = run_cloud(1, 400);
   const auto a2 = run_cloud(2, 400), b2 = run_cloud(2, 400);
   bool same1 = true, same2 = true;

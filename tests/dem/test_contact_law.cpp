@@ -52,6 +52,22 @@ TEST_CASE("viscous law: tangential spring accumulates v_t dt and slips at the Co
   CHECK(xi.x() == Approx(0.05 / 400.0).epsilon(1e-12));
 }
 
+TEST_CASE("viscous law: slip never lengthens the tangential spring (no energy from nothing)") {
+  // A fast oblique impact with tangential damping: the dashpot alone exceeds the Coulomb
+  // limit. The spring after the step must not be longer than the trial spring ξ + v_t Δt (that
+  // would be elastic energy no force paid for), and the force lies on the Coulomb cone.
+  const ContactParams p{35.0, 15.0, 0.3, 0.1, 0.2};  // series 3
+  const ViscousCoefficients c = viscous_coefficients(p);
+  const double m_eff = 1.5e-4, dt = 1e-6, delta = 5e-5;
+  const Vec3 n = Vec3::UnitZ(), v_rel(0.3, 0.0, -0.26);
+  Vec3 xi(4e-5, 0.0, 0.0);
+  const Vec3 trial = xi + Vec3(0.3, 0.0, 0.0) * dt;
+  const ViscousForce f = viscous_contact(n, delta, v_rel, std::sqrt(m_eff), c, dt, true, xi);
+  REQUIRE(f.f_t.norm() == Approx(0.2 * f.f_n).epsilon(1e-12));  // it slips
+  CHECK(f.f_t.x() < 0.0);                                        // against the sliding
+  CHECK(xi.norm() <= trial.norm() * (1.0 + 1e-14));
+}
+
 TEST_CASE("viscous law: the stored spring is rotated into the new tangent plane, length kept") {
   Vec3 xi(1e-6, 0.0, 0.0);
   const double len = xi.norm();

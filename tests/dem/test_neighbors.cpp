@@ -101,7 +101,7 @@ TEST_CASE("per-contact history survives rebuilds and renumbering (same run eithe
   CHECK(max_ds < 1e-9 * max_s);
 }
 
-TEST_CASE("pair states: set, query, carried across rebuilds; same-clump pairs leave the list") {
+TEST_CASE("pair states: set, query, carried across rebuilds, and same-clump pairs leave the list") {
   World w = cloud(1, 1);
   w.initialize();
   w.advance(1500);

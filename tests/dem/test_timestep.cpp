@@ -28,7 +28,7 @@ TEST_CASE("critical step of the benchmark scene: lightest pair, normal mode, dam
   CHECK(w.time_step().dt_crit_s == Approx(1.98e-4).epsilon(0.01));
 }
 
-TEST_CASE("automatic time step = safety × critical; a dt above critical is refused") {
+TEST_CASE("automatic time step = safety × critical, and a dt above critical is refused") {
   const ContactParams pp{1200.0, 200.0, 0.3, 0.1, 0.2};
   WorldConfig c = quiet_config(0.0);
   c.dt_safety = 0.25;
