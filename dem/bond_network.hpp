@@ -186,10 +186,11 @@ class BondNetwork final : public StepExtension {
     return index < bond_count_.size() ? bond_count_[index] : 0U;
   }
   double elastic_energy() const;  // Σ bond_elastic_energy, J
+  double elastic_energy(const World& /*world*/) const override { return elastic_energy(); }
   // Smallest critical step of the bonded pairs with the contact springs in parallel, s (∞ when
-  // there is no bond). World::initialize asks it once; after creating bonds or stiffening them
-  // the caller compares it with World::dt_s() (time_step_ratio), since the world does not
-  // re-check its Δt after initialize.
+  // there is no bond). World::initialize asks it; after creating bonds or stiffening them the
+  // caller calls World::recheck_time_step() (an automatic Δt follows, a fixed one too large is
+  // refused).
   double critical_time_step(const World& world) const override;
   double time_step_ratio(const World& world) const;  // dt / critical_time_step
 

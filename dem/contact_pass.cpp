@@ -326,6 +326,10 @@ void World::contact_pass(double dt_increment) {
                  buffers_.force[static_cast<std::size_t>(r)].data(),
                  buffers_.torque[static_cast<std::size_t>(r)].data(), acc, bonded, r);
     }
+    if (nt > 1) {
+#pragma omp barrier
+      for (int r = t; r < nt; r += nth) pull_ghost_loads(r);
+    }
   }
   // fixed-order reduction of the per-buffer results
   for (std::size_t k = 0; k < n_sets; ++k) {

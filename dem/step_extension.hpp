@@ -42,6 +42,9 @@ class StepExtension {
   virtual double critical_time_step(const World& /*world*/) const {
     return std::numeric_limits<double>::infinity();
   }
+  // Elastic energy stored in the extension's own springs (parallel bonds), J: World::energies()
+  // reports it, so that an energy balance of a bonded packing closes.
+  virtual double elastic_energy(const World& /*world*/) const { return 0.0; }
   // Particles were renumbered: new index k holds the particle that was at old_index[k].
   virtual void on_reorder(std::span<const std::uint32_t> /*old_index*/) {}
   virtual void after_drift(World& /*world*/) {}

@@ -20,6 +20,19 @@ std::string g(double x) {
 }
 std::string vec(const Vec3& v) { return "(" + g(v.x()) + ", " + g(v.y()) + ", " + g(v.z()) + ")"; }
 bool finite(const Vec3& v) { return std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z()); }
+
+// Adds the wall-clock time of a scope to one PhaseTimes entry.
+class PhaseClock {
+ public:
+  explicit PhaseClock(double& into) : into_(into), t0_(omp_get_wtime()) {}
+  ~PhaseClock() { into_ += omp_get_wtime() - t0_; }
+  PhaseClock(const PhaseClock&) = delete;
+  PhaseClock& operator=(const PhaseClock&) = delete;
+
+ private:
+  double& into_;
+  double t0_;
+};
 }  // namespace
 
 World::World(WorldConfig config, ContactParams particle_particle, ContactParams particle_wall)
@@ -349,6 +362,20 @@ void World::set_time_step(double dt_s) {
   config_ = saved;
 }
 
+void World::recheck_time_step() {
+  if (!dt_.automatic) {
+    set_time_step(dt_.dt_s);
+    return;
+  }
+  const TimeStepInfo old = dt_;
+  try {
+    choose_time_step();
+  } catch (...) {
+    dt_ = old;
+    throw;
+  }
+}
+
 void World::set_wall_angular_speed(std::size_t set, double omega_rad_s) {
   WallSetState& s = wall_state_.at(set);
   const WallSet& w = wall_defs_.at(set);
@@ -431,7 +458,6 @@ void World::initialize() {
 void World::first_half_and_drift() {
   const double dt = dt_.dt_s;
   const double h = 0.5 * dt;
-  const auto n = static_cast<std::int64_t>(p_.size());
   Vec3* const x = p_.x.data();
   Vec3* const v = p_.v.data();
   Vec3* const w = p_.omega.data();
@@ -444,8 +470,11 @@ void World::first_half_and_drift() {
 #pragma omp parallel num_threads(threads_)
   {
     double md2 = 0.0;
-#pragma omp for schedule(static)
-    for (std::int64_t k = 0; k < n; ++k) {
+    // the contact pass's particle ranges: each particle's state and loads stay in the cache
+    // of the core that computes its contacts (a line fetched from the other core costs ≈ 250 ns
+    // on the benchmark machine, docs/DEM.md §8)
+    for (int r = omp_get_thread_num(); r < threads_; r += omp_get_num_threads())
+      for (std::int64_t k = range_begin(r); k < range_begin(r + 1); ++k) {
       if (clump[k] < 0) {
         kick(v[k], w[k], f[k], t[k], im[k], ii[k], h);
         drift(x[k], v[k], dt);
@@ -464,12 +493,13 @@ void World::first_half_and_drift() {
 // and checks the state for NaN/Inf — all in one sweep over the particles.
 void World::reduce_and_kick(bool do_kick) {
   const double h = 0.5 * dt_.dt_s;
-  const auto n = static_cast<std::int64_t>(p_.size());
-  const int nb = threads_;
+  // The contact pass leaves each particle's loads in its own range's buffer (pull_ghost_loads);
+  // extensions may write any buffer, so with extensions every buffer is summed.
+  const int nb = extensions_.empty() ? 0 : threads_;
   const Vec3 gvec = config_.gravity;
   Vec3* bf[64];
   Vec3* bt[64];
-  for (int b = 0; b < nb && b < 64; ++b) {
+  for (int b = 0; b < threads_ && b < 64; ++b) {
     bf[b] = buffers_.force[static_cast<std::size_t>(b)].data();
     bt[b] = buffers_.torque[static_cast<std::size_t>(b)].data();
   }
@@ -486,13 +516,17 @@ void World::reduce_and_kick(bool do_kick) {
   {
     bool bad = false;
     std::size_t first_state = static_cast<std::size_t>(-1), first_load = static_cast<std::size_t>(-1);
-#pragma omp for schedule(static)
-    for (std::int64_t k = 0; k < n; ++k) {
-      Vec3 f = m[k] * gvec + bf[0][k];
-      Vec3 t = bt[0][k];
-      bf[0][k].setZero();
-      bt[0][k].setZero();
-      for (int b = 1; b < nb; ++b) {
+    // the contact pass's particle ranges: each particle's state and loads stay in the cache
+    // of the core that computes its contacts (a line fetched from the other core costs ≈ 250 ns
+    // on the benchmark machine, docs/DEM.md §8)
+    for (int r = omp_get_thread_num(); r < threads_; r += omp_get_num_threads())
+      for (std::int64_t k = range_begin(r); k < range_begin(r + 1); ++k) {
+      Vec3 f = m[k] * gvec + bf[r][k];
+      Vec3 t = bt[r][k];
+      bf[r][k].setZero();
+      bt[r][k].setZero();
+      for (int b = 0; b < nb; ++b) {  // only when extensions wrote other buffers too
+        if (b == r) continue;
         f += bf[b][k];
         t += bt[b][k];
         bf[b][k].setZero();
@@ -545,12 +579,25 @@ void World::check_finite() const {
 
 void World::step() {
   if (!initialized_) initialize();
-  first_half_and_drift();
+  PhaseClock all(times_.stepping_s);
+  {
+    PhaseClock c(times_.integrate_s);
+    first_half_and_drift();
+  }
   middle_of_step();
-  reduce_and_kick(true);
-  for (StepExtension* e : extensions_) e->after_kick(*this);
+  {
+    PhaseClock c(times_.integrate_s);
+    reduce_and_kick(true);
+  }
+  if (!extensions_.empty()) {
+    PhaseClock c(times_.extensions_s);
+    for (StepExtension* e : extensions_) e->after_kick(*this);
+  }
   check_finite();
-  for (StepExtension* e : extensions_) e->end_of_step(*this);
+  if (!extensions_.empty()) {
+    PhaseClock c(times_.extensions_s);
+    for (StepExtension* e : extensions_) e->end_of_step(*this);
+  }
 }
 
 // From the drifted positions to the complete forces of the new step (§2 of docs/DEM.md, items
@@ -561,8 +608,9 @@ void World::middle_of_step() {
   t_ = t_begin + dt;
   ++step_;
   update_walls(t_begin, dt);
-  for (StepExtension* e : extensions_) e->after_drift(*this);
   if (!extensions_.empty()) {  // members were moved by the extension: recompute the displacement
+    PhaseClock c(times_.extensions_s);
+    for (StepExtension* e : extensions_) e->after_drift(*this);
     double md2 = 0.0;
     for (std::size_t i = 0; i < p_.size(); ++i)
       md2 = std::max(md2, (p_.x[i] - x_at_build_[i]).squaredNorm());
@@ -570,10 +618,18 @@ void World::middle_of_step() {
   }
   double wall_disp = 0.0;
   for (const auto& s : wall_state_) wall_disp = std::max(wall_disp, s.displacement_since_build());
-  if (rebuild_requested_ || 2.0 * max_disp_ >= skin_ || max_disp_ + wall_disp >= skin_)
+  if (rebuild_requested_ || 2.0 * max_disp_ >= skin_ || max_disp_ + wall_disp >= skin_) {
+    PhaseClock c(times_.neighbor_s);
     rebuild_lists(true);
-  contact_pass(dt);
-  for (StepExtension* e : extensions_) e->add_forces(*this, buffers_);
+  }
+  {
+    PhaseClock c(times_.contact_s);
+    contact_pass(dt);
+  }
+  if (!extensions_.empty()) {
+    PhaseClock c(times_.extensions_s);
+    for (StepExtension* e : extensions_) e->add_forces(*this, buffers_);
+  }
   for (auto& s : wall_state_) s.work += s.power * dt;
 }
 
@@ -588,13 +644,21 @@ void World::advance(std::uint64_t steps) {
     for (std::uint64_t k = 0; k < steps; ++k) step();
     return;
   }
-  first_half_and_drift();
+  PhaseClock all(times_.stepping_s);
+  {
+    PhaseClock c(times_.integrate_s);
+    first_half_and_drift();
+  }
   middle_of_step();
   for (std::uint64_t k = 1; k < steps; ++k) {
-    reduce_kick_drift();
+    {
+      PhaseClock c(times_.integrate_s);
+      reduce_kick_drift();
+    }
     check_finite();  // a NaN born in the forces of step_ is reported at step_
     middle_of_step();
   }
+  PhaseClock c(times_.integrate_s);
   reduce_and_kick(true);
   check_finite();
 }
@@ -602,12 +666,13 @@ void World::advance(std::uint64_t steps) {
 void World::reduce_kick_drift() {
   const double dt = dt_.dt_s;
   const double h = 0.5 * dt;
-  const auto n = static_cast<std::int64_t>(p_.size());
-  const int nb = threads_;
+  // The contact pass leaves each particle's loads in its own range's buffer (pull_ghost_loads);
+  // extensions may write any buffer, so with extensions every buffer is summed.
+  const int nb = extensions_.empty() ? 0 : threads_;
   const Vec3 gvec = config_.gravity;
   Vec3* bf[64];
   Vec3* bt[64];
-  for (int b = 0; b < nb && b < 64; ++b) {
+  for (int b = 0; b < threads_ && b < 64; ++b) {
     bf[b] = buffers_.force[static_cast<std::size_t>(b)].data();
     bt[b] = buffers_.torque[static_cast<std::size_t>(b)].data();
   }
@@ -626,13 +691,17 @@ void World::reduce_kick_drift() {
     bool bad = false;
     std::size_t first_state = static_cast<std::size_t>(-1), first_load = static_cast<std::size_t>(-1);
     double md2 = 0.0;
-#pragma omp for schedule(static)
-    for (std::int64_t k = 0; k < n; ++k) {
-      Vec3 f = m[k] * gvec + bf[0][k];
-      Vec3 t = bt[0][k];
-      bf[0][k].setZero();
-      bt[0][k].setZero();
-      for (int b = 1; b < nb; ++b) {
+    // the contact pass's particle ranges: each particle's state and loads stay in the cache
+    // of the core that computes its contacts (a line fetched from the other core costs ≈ 250 ns
+    // on the benchmark machine, docs/DEM.md §8)
+    for (int r = omp_get_thread_num(); r < threads_; r += omp_get_num_threads())
+      for (std::int64_t k = range_begin(r); k < range_begin(r + 1); ++k) {
+      Vec3 f = m[k] * gvec + bf[r][k];
+      Vec3 t = bt[r][k];
+      bf[r][k].setZero();
+      bt[r][k].setZero();
+      for (int b = 0; b < nb; ++b) {  // only when extensions wrote other buffers too
+        if (b == r) continue;
         f += bf[b][k];
         t += bt[b][k];
         bf[b][k].setZero();

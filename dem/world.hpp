@@ -64,8 +64,23 @@ struct EnergyReport {
   double kinetic_rotational = 0.0;     // Σ ½ I ω², J
   double gravitational = 0.0;          // −Σ m g·x, J (zero at the origin)
   double elastic = 0.0;                // Σ contacts ½ k_n δ² + ½ k_s |ξ|², J
+  double elastic_extensions = 0.0;     // Σ extensions' springs (parallel bonds), J
   double total() const {
-    return kinetic_translational + kinetic_rotational + gravitational + elastic;
+    return kinetic_translational + kinetic_rotational + gravitational + elastic + elastic_extensions;
+  }
+};
+
+// Wall-clock seconds spent in each part of the step since initialize() (LAMMPS's timing
+// breakdown): where a run's time goes and what a thread count changes. Four clock reads per
+// step (≈ 0.1 µs against the ≈ 100 µs of a step of the benchmark scene).
+struct PhaseTimes {
+  double integrate_s = 0.0;   // half-kicks, drift, the reduction of the thread buffers, NaN check
+  double neighbor_s = 0.0;    // list rebuilds: binning, renumbering, new lists
+  double contact_s = 0.0;     // the contact pass: particle–particle and particle–wall contacts
+  double extensions_s = 0.0;  // step extensions (bonds, clumps)
+  double stepping_s = 0.0;    // everything in step()/advance(), the above included
+  double other_s() const {    // wall motion, bookkeeping
+    return stepping_s - integrate_s - neighbor_s - contact_s - extensions_s;
   }
 };
 
@@ -134,6 +149,7 @@ class World {
   double wall_work() const;  // J done by all walls on the particles since t = 0
   std::uint64_t rebuild_count() const { return rebuilds_; }
   std::uint64_t reorder_count() const { return reorders_; }
+  const PhaseTimes& phase_times() const { return times_; }
   const CellGrid& grid() const { return grid_; }
 
   // ---- the API of the coupling layer and of bonds/clumps ----
@@ -159,6 +175,10 @@ class World {
   void set_contact_params(const ContactParams& particle_particle, const ContactParams& particle_wall);
   // Change Δt from the next step on (SetupError above the critical step).
   void set_time_step(double dt_s);
+  // Re-evaluate the critical step after an extension changed its springs (Eqs 16–17 stiffen the
+  // bonds at each macro step): an automatic Δt follows it (safety × critical); a fixed Δt that is
+  // now above it raises SetupError and the world keeps its previous step information.
+  void recheck_time_step();
   // Replace a wall set's prescribed motion from now on (the angle keeps accumulating).
   void set_wall_angular_speed(std::size_t set, double omega_rad_s);
   void set_wall_velocity(std::size_t set, const Vec3& velocity_m_s);
@@ -196,7 +216,15 @@ class World {
   std::vector<LostPair> lost_;
   std::vector<Vec3> x_at_build_;
   std::vector<std::uint32_t> index_of_id_;
-  std::vector<std::uint32_t> pass_begin_;  // contact pass: particle ranges, one per thread
+  std::vector<std::uint32_t> pass_begin_;  // particle ranges, one per thread (all sweeps)
+  std::int64_t range_begin(int r) const { return pass_begin_[static_cast<std::size_t>(r)]; }
+  // ghost_[b]: the particles outside range b whose loads range b's contact pass writes (its
+  // owners' partners across the range boundary), sorted. After the pass each range pulls those
+  // entries of the other buffers into its own, so the reduction reads one buffer per particle
+  // (all of them only when extensions write the buffers too).
+  std::vector<std::vector<std::uint32_t>> ghost_;
+  void build_ghost_lists();
+  void pull_ghost_loads(int range);
   ForceBuffers buffers_;
   struct alignas(64) ThreadScratch {
     double max_disp2 = 0.0;
@@ -211,6 +239,7 @@ class World {
   };
   std::vector<ThreadScratch> thread_;
   TimeStepInfo dt_;
+  PhaseTimes times_;
   double skin_ = 0.0;
   int threads_ = 1;
   double t_ = 0.0;

@@ -42,6 +42,7 @@ EnergyReport World::energies() const {
       if (delta > 0.0)
         e.elastic += viscous_elastic_energy(wall_state_[el.set].coeffs, delta, wall_contacts_.xi[k]);
     }
+  for (const StepExtension* x : extensions_) e.elastic_extensions += x->elastic_energy(*this);
   return e;
 }
 

@@ -111,8 +111,49 @@ void World::rebuild_lists(bool allow_reorder) {
     while (t < threads_ && acc >= total * t / threads_) pass_begin_[static_cast<std::size_t>(t++)] =
         static_cast<std::uint32_t>(i + 1);
   }
+  build_ghost_lists();
   rebuild_requested_ = false;
   ++rebuilds_;
+}
+
+void World::build_ghost_lists() {
+  ghost_.resize(static_cast<std::size_t>(threads_));
+#pragma omp parallel for num_threads(threads_) schedule(static, 1)
+  for (int b = 0; b < threads_; ++b) {
+    auto& gl = ghost_[static_cast<std::size_t>(b)];
+    gl.clear();
+    const auto lo = static_cast<std::uint32_t>(range_begin(b));
+    const auto hi = static_cast<std::uint32_t>(range_begin(b + 1));
+    for (std::uint32_t i = lo; i < hi; ++i)
+      for (std::uint32_t e = pairs_.offset[i]; e < pairs_.offset[i + 1]; ++e) {
+        const std::uint32_t j = pairs_.j[e];
+        if (j < lo || j >= hi) gl.push_back(j);
+      }
+    std::sort(gl.begin(), gl.end());
+    gl.erase(std::unique(gl.begin(), gl.end()), gl.end());
+  }
+}
+
+// Range r takes over the loads the other ranges' passes wrote for its particles, in range order
+// (deterministic), and clears them there. Called after every range's pass has finished.
+void World::pull_ghost_loads(int r) {
+  const auto lo = static_cast<std::uint32_t>(range_begin(r));
+  const auto hi = static_cast<std::uint32_t>(range_begin(r + 1));
+  Vec3* const F = buffers_.force[static_cast<std::size_t>(r)].data();
+  Vec3* const T = buffers_.torque[static_cast<std::size_t>(r)].data();
+  for (int b = 0; b < threads_; ++b) {
+    if (b == r) continue;
+    const auto& gl = ghost_[static_cast<std::size_t>(b)];
+    Vec3* const Fb = buffers_.force[static_cast<std::size_t>(b)].data();
+    Vec3* const Tb = buffers_.torque[static_cast<std::size_t>(b)].data();
+    for (auto it = std::lower_bound(gl.begin(), gl.end(), lo); it != gl.end() && *it < hi; ++it) {
+      const std::uint32_t k = *it;
+      F[k] += Fb[k];
+      T[k] += Tb[k];
+      Fb[k].setZero();
+      Tb[k].setZero();
+    }
+  }
 }
 
 }  // namespace thixodem::dem

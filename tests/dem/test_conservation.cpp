@@ -87,10 +87,11 @@ TEST_CASE("settling packing: total energy never grows and decays to rest") {
 }
 
 namespace {
-std::vector<Vec3> run_cloud(int threads, int steps) {
+std::vector<Vec3> run_cloud(int threads, int steps, StepExtension* extension = nullptr) {
   const ContactParams p{1200.0, 200.0, 0.3, 0.1, 0.4};
   World w(quiet_config(2e-5, Vec3::Constant(-0.2), Vec3::Constant(0.2), threads), p, p);
   add_cloud(w, 3);
+  if (extension) w.add_extension(extension);
   w.initialize();
   w.advance(static_cast<std::uint64_t>(steps));
   std::vector<Vec3> x(w.particles().size());
@@ -132,4 +133,33 @@ TEST_CASE("determinism: bit-identical repeats, and 1 vs 2 threads agree to round
   CHECK(same1);
   CHECK(same2);
   CHECK(max_diff < 1e-12);  // m; chaos has not yet amplified the rounding differences
+}
+
+TEST_CASE("more threads than cores: 3 and 5 threads agree with 1 to rounding, repeats bit-identical") {
+  // Each thread's range pulls the loads other ranges wrote for its particles (the ghost lists):
+  // with several boundaries every particle must still receive each contact exactly once.
+  const auto a1 = run_cloud(1, 300);
+  for (int threads : {3, 5}) {
+    const auto a = run_cloud(threads, 300), b = run_cloud(threads, 300);
+    bool same = true;
+    double max_diff = 0.0;
+    for (std::size_t k = 0; k < a1.size(); ++k) {
+      same = same && a[k] == b[k];
+      max_diff = std::max(max_diff, (a1[k] - a[k]).norm());
+    }
+    CHECK(same);
+    CHECK(max_diff < 1e-12);
+  }
+}
+
+namespace {
+struct IdleExtension : StepExtension {};  // writes no load: the reduction then sums every buffer
+}  // namespace
+
+TEST_CASE("the full reduction with extensions and the own-buffer reduction give the same bits") {
+  IdleExtension idle;
+  const auto plain = run_cloud(3, 300), with = run_cloud(3, 300, &idle);
+  bool same = true;
+  for (std::size_t k = 0; k < plain.size(); ++k) same = same && plain[k] == with[k];
+  CHECK(same);
 }

@@ -89,3 +89,58 @@ TEST_CASE("the critical step is the engine's stability limit (2/ω0)(√(1+ζ²)
   w.initialize();
   CHECK(w.time_step().dt_crit_s == Approx(crit).epsilon(1e-12));
 }
+
+namespace {
+// An extension whose springs the test stiffens: critical step and stored energy on demand.
+struct StiffeningSprings : StepExtension {
+  double dt_crit = std::numeric_limits<double>::infinity();
+  double energy = 0.0;
+  double critical_time_step(const World&) const override { return dt_crit; }
+  double elastic_energy(const World&) const override { return energy; }
+};
+}  // namespace
+
+TEST_CASE("recheck_time_step: an automatic dt follows stiffer extension springs, a fixed one is refused") {
+  const ContactParams pp{1200.0, 200.0, 0.3, 0.1, 0.2};
+  StiffeningSprings ext;
+  World w(quiet_config(0.0), pp, pp);
+  w.add_particle(Vec3(0, 0, 0), 2e-3, rho_s1);
+  w.add_particle(Vec3(0.01, 0, 0), 2e-3, rho_s1);
+  w.add_extension(&ext);
+  w.initialize();
+  const double crit0 = w.time_step().dt_crit_s;
+  ext.dt_crit = 0.5 * crit0;  // the bonds became 4× stiffer than the contacts
+  w.recheck_time_step();
+  CHECK(w.time_step().dt_crit_s == Approx(0.5 * crit0).epsilon(1e-15));
+  CHECK(w.dt_s() == Approx(w.config().dt_safety * 0.5 * crit0).epsilon(1e-15));
+  CHECK(w.time_step().limited_by.find("extension") != std::string::npos);
+
+  StiffeningSprings ext2;
+  World f(quiet_config(0.5 * crit0), pp, pp);  // a fixed dt at half the contacts' limit
+  f.add_particle(Vec3(0, 0, 0), 2e-3, rho_s1);
+  f.add_particle(Vec3(0.01, 0, 0), 2e-3, rho_s1);
+  f.add_extension(&ext2);
+  f.initialize();
+  ext2.dt_crit = 0.4 * crit0;
+  CHECK_THROWS_WITH(f.recheck_time_step(), Catch::Contains("above the critical step"));
+  CHECK(f.dt_s() == Approx(0.5 * crit0).epsilon(1e-15));  // unchanged
+  CHECK(f.time_step().dt_crit_s == Approx(crit0).epsilon(1e-15));
+  ext2.dt_crit = 0.6 * crit0;
+  f.recheck_time_step();
+  CHECK(f.time_step().dt_crit_s == Approx(0.6 * crit0).epsilon(1e-15));
+  CHECK_FALSE(f.time_step().automatic);
+}
+
+TEST_CASE("energies() includes the elastic energy stored by extensions") {
+  const ContactParams pp{1200.0, 200.0, 0.3, 0.1, 0.2};
+  StiffeningSprings ext;
+  World w(quiet_config(0.0), pp, pp);
+  w.add_particle(Vec3(0, 0, 0), 2e-3, rho_s1);
+  w.add_particle(Vec3(0.01, 0, 0), 2e-3, rho_s1);
+  w.add_extension(&ext);
+  w.initialize();
+  const double before = w.energies().total();
+  ext.energy = 3.5e-6;
+  CHECK(w.energies().elastic_extensions == 3.5e-6);
+  CHECK(w.energies().total() - before == Approx(3.5e-6).epsilon(1e-9));
+}
