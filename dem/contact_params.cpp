@@ -3,14 +3,11 @@
 #include <numbers>
 
 #include "dem/errors.hpp"
+#include "dem/message_format.hpp"
 
 namespace thixodem::dem {
 namespace {
-std::string num(double x) {
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%.6g", x);
-  return buf;
-}
+std::string num(double x) { return format_number(x); }
 }  // namespace
 
 void check_contact_params(const ContactParams& p, const std::string& which) {

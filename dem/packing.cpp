@@ -1,4 +1,5 @@
 #include "dem/packing.hpp"
+#include "dem/message_format.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -11,11 +12,7 @@
 
 namespace thixodem::dem {
 namespace {
-std::string g(double x) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.4g", x);
-  return b;
-}
+std::string g(double x) { return format_number(x, 4); }
 }  // namespace
 
 double region_volume(const PackingRegion& r) {

@@ -1,4 +1,5 @@
 #include "dem/timestep.hpp"
+#include "dem/message_format.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -13,11 +14,7 @@ double oscillator_critical_step(double k, double m, double zeta) {
 }
 
 namespace {
-std::string g(double x) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.4g", x);
-  return b;
-}
+std::string g(double x) { return format_number(x, 4); }
 }  // namespace
 
 CriticalStep critical_time_step(const Particles& particles, const std::vector<LawForTimeStep>& laws) {

@@ -1,6 +1,7 @@
 // World: set-up, validation, the time step choice and the step sequence. The contact pass is in
 // contact_pass.cpp, list building in world_lists.cpp, diagnostics in world_diagnostics.cpp.
 #include "dem/world.hpp"
+#include "dem/message_format.hpp"
 
 #include <omp.h>
 
@@ -13,12 +14,8 @@
 
 namespace thixodem::dem {
 namespace {
-std::string g(double x) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.6g", x);
-  return b;
-}
-std::string vec(const Vec3& v) { return "(" + g(v.x()) + ", " + g(v.y()) + ", " + g(v.z()) + ")"; }
+std::string g(double x) { return format_number(x); }
+std::string vec(const Vec3& v) { return format_vector(v); }
 bool finite(const Vec3& v) { return std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z()); }
 
 // Adds the wall-clock time of a scope to one PhaseTimes entry.
@@ -451,7 +448,7 @@ void World::initialize() {
   rebuild_lists(true);
   contact_pass(0.0);  // forces at t = 0; a fresh contact's spring starts at zero
   for (StepExtension* e : extensions_) e->add_forces(*this, buffers_);
-  reduce_and_kick(false);
+  reduce_sweep<ReduceSweep::loads_only>();
   check_finite();
 }
 
@@ -488,11 +485,16 @@ void World::first_half_and_drift() {
   max_disp_ = std::sqrt(md2);
 }
 
-// Sums the per-thread buffers in buffer order (deterministic for a given thread count), adds
-// gravity, stores the total loads, zeroes the buffers for the next pass, kicks free particles
-// and checks the state for NaN/Inf — all in one sweep over the particles.
-void World::reduce_and_kick(bool do_kick) {
-  const double h = 0.5 * dt_.dt_s;
+// The end of a step in one sweep over each thread's particles: Particles::force/torque = the
+// range's buffer (plus every other buffer when extensions wrote into them, in buffer order:
+// deterministic for a given thread count) + m g, the buffers zeroed for the next pass, the
+// NaN/Inf check, and — by `sweep` — the second half-kick of free particles, and in advance()
+// also the first half-kick and drift of the next step (the two half-kicks stay two additions,
+// so advance(n) is bit-identical to n × step()).
+template <World::ReduceSweep sweep>
+void World::reduce_sweep() {
+  const double dt = dt_.dt_s;
+  const double h = 0.5 * dt;
   // The contact pass leaves each particle's loads in its own range's buffer (pull_ghost_loads);
   // extensions may write any buffer, so with extensions every buffer is summed.
   const int nb = extensions_.empty() ? 0 : threads_;
@@ -512,47 +514,65 @@ void World::reduce_and_kick(bool do_kick) {
   const double* const im = p_.inv_mass.data();
   const double* const ii = p_.inv_inertia.data();
   const std::int32_t* const clump = p_.clump.data();
+  const Vec3* const xb = x_at_build_.data();
 #pragma omp parallel num_threads(threads_)
   {
     bool bad = false;
     std::size_t first_state = static_cast<std::size_t>(-1), first_load = static_cast<std::size_t>(-1);
+    double md2 = 0.0;
     // the contact pass's particle ranges: each particle's state and loads stay in the cache
     // of the core that computes its contacts (a line fetched from the other core costs ≈ 250 ns
-    // on the benchmark machine, docs/DEM.md §8)
+    // on the benchmark machine, docs/DEM.md §5)
     for (int r = omp_get_thread_num(); r < threads_; r += omp_get_num_threads())
       for (std::int64_t k = range_begin(r); k < range_begin(r + 1); ++k) {
-      Vec3 f = m[k] * gvec + bf[r][k];
-      Vec3 t = bt[r][k];
-      bf[r][k].setZero();
-      bt[r][k].setZero();
-      for (int b = 0; b < nb; ++b) {  // only when extensions wrote other buffers too
-        if (b == r) continue;
-        f += bf[b][k];
-        t += bt[b][k];
-        bf[b][k].setZero();
-        bt[b][k].setZero();
+        Vec3 f = m[k] * gvec + bf[r][k];
+        Vec3 t = bt[r][k];
+        bf[r][k].setZero();
+        bt[r][k].setZero();
+        for (int b = 0; b < nb; ++b) {  // only when extensions wrote other buffers too
+          if (b == r) continue;
+          f += bf[b][k];
+          t += bt[b][k];
+          bf[b][k].setZero();
+          bt[b][k].setZero();
+        }
+        F[k] = f;
+        T[k] = t;
+        // one sum each catches any NaN/Inf (NaN and ±Inf propagate through +): the state the
+        // contact pass saw, and the loads it produced (a NaN born in one particle reaches its
+        // contact partners' loads in the same step; check_finite names where it was born)
+        const double s_state = x[k].sum() + v[k].sum() + w[k].sum();
+        const double s_load = f.sum() + t.sum();
+        if (!std::isfinite(s_state + s_load)) {  // stop before it moves on: reported at this step
+          bad = true;
+          const auto kk = static_cast<std::size_t>(k);
+          if (!std::isfinite(s_state)) first_state = std::min(first_state, kk);
+          else first_load = std::min(first_load, kk);
+          continue;
+        }
+        if constexpr (sweep == ReduceSweep::kick || sweep == ReduceSweep::kick_and_drift) {
+          if (clump[k] < 0) kick(v[k], w[k], f, t, im[k], ii[k], h);  // end of step n
+        }
+        if constexpr (sweep == ReduceSweep::kick_and_drift) {
+          if (clump[k] < 0) {
+            kick(v[k], w[k], f, t, im[k], ii[k], h);  // start of step n+1
+            drift(x[k], v[k], dt);
+          }
+          md2 = std::max(md2, (x[k] - xb[k]).squaredNorm());
+        }
       }
-      F[k] = f;
-      T[k] = t;
-      // one sum each catches any NaN/Inf (NaN and ±Inf propagate through +): the state the
-      // contact pass saw, and the loads it produced (a NaN born in one particle reaches its
-      // contact partners' loads in the same step; check_finite names where it was born)
-      const double s_state = x[k].sum() + v[k].sum() + w[k].sum();
-      const double s_load = f.sum() + t.sum();
-      if (!std::isfinite(s_state + s_load)) {
-        bad = true;
-        const auto kk = static_cast<std::size_t>(k);
-        if (!std::isfinite(s_state)) first_state = std::min(first_state, kk);
-        else first_load = std::min(first_load, kk);
-      }
-      if (do_kick && clump[k] < 0) kick(v[k], w[k], f, t, im[k], ii[k], h);
-    }
     ThreadScratch& ts = thread_[static_cast<std::size_t>(omp_get_thread_num())];
+    if constexpr (sweep == ReduceSweep::kick_and_drift) ts.max_disp2 = md2;
     if (bad) {
       ts.bad = true;
       ts.first_bad_state = std::min(ts.first_bad_state, first_state);
       ts.first_bad_load = std::min(ts.first_bad_load, first_load);
     }
+  }
+  if constexpr (sweep == ReduceSweep::kick_and_drift) {
+    double md2 = 0.0;
+    for (const auto& ts : thread_) md2 = std::max(md2, ts.max_disp2);
+    max_disp_ = std::sqrt(md2);
   }
 }
 
@@ -587,7 +607,7 @@ void World::step() {
   middle_of_step();
   {
     PhaseClock c(times_.integrate_s);
-    reduce_and_kick(true);
+    reduce_sweep<ReduceSweep::kick>();
   }
   if (!extensions_.empty()) {
     PhaseClock c(times_.extensions_s);
@@ -653,90 +673,16 @@ void World::advance(std::uint64_t steps) {
   for (std::uint64_t k = 1; k < steps; ++k) {
     {
       PhaseClock c(times_.integrate_s);
-      reduce_kick_drift();
+      reduce_sweep<ReduceSweep::kick_and_drift>();
     }
     check_finite();  // a NaN born in the forces of step_ is reported at step_
     middle_of_step();
   }
   PhaseClock c(times_.integrate_s);
-  reduce_and_kick(true);
+  reduce_sweep<ReduceSweep::kick>();
   check_finite();
 }
 
-void World::reduce_kick_drift() {
-  const double dt = dt_.dt_s;
-  const double h = 0.5 * dt;
-  // The contact pass leaves each particle's loads in its own range's buffer (pull_ghost_loads);
-  // extensions may write any buffer, so with extensions every buffer is summed.
-  const int nb = extensions_.empty() ? 0 : threads_;
-  const Vec3 gvec = config_.gravity;
-  Vec3* bf[64];
-  Vec3* bt[64];
-  for (int b = 0; b < threads_ && b < 64; ++b) {
-    bf[b] = buffers_.force[static_cast<std::size_t>(b)].data();
-    bt[b] = buffers_.torque[static_cast<std::size_t>(b)].data();
-  }
-  Vec3* const x = p_.x.data();
-  Vec3* const v = p_.v.data();
-  Vec3* const w = p_.omega.data();
-  Vec3* const F = p_.force.data();
-  Vec3* const T = p_.torque.data();
-  const double* const m = p_.mass.data();
-  const double* const im = p_.inv_mass.data();
-  const double* const ii = p_.inv_inertia.data();
-  const std::int32_t* const clump = p_.clump.data();
-  const Vec3* const xb = x_at_build_.data();
-#pragma omp parallel num_threads(threads_)
-  {
-    bool bad = false;
-    std::size_t first_state = static_cast<std::size_t>(-1), first_load = static_cast<std::size_t>(-1);
-    double md2 = 0.0;
-    // the contact pass's particle ranges: each particle's state and loads stay in the cache
-    // of the core that computes its contacts (a line fetched from the other core costs ≈ 250 ns
-    // on the benchmark machine, docs/DEM.md §8)
-    for (int r = omp_get_thread_num(); r < threads_; r += omp_get_num_threads())
-      for (std::int64_t k = range_begin(r); k < range_begin(r + 1); ++k) {
-      Vec3 f = m[k] * gvec + bf[r][k];
-      Vec3 t = bt[r][k];
-      bf[r][k].setZero();
-      bt[r][k].setZero();
-      for (int b = 0; b < nb; ++b) {  // only when extensions wrote other buffers too
-        if (b == r) continue;
-        f += bf[b][k];
-        t += bt[b][k];
-        bf[b][k].setZero();
-        bt[b][k].setZero();
-      }
-      F[k] = f;
-      T[k] = t;
-      const double s_state = x[k].sum() + v[k].sum() + w[k].sum();
-      const double s_load = f.sum() + t.sum();
-      if (!std::isfinite(s_state + s_load)) {  // stop before it moves on: reported at this step
-        bad = true;
-        const auto kk = static_cast<std::size_t>(k);
-        if (!std::isfinite(s_state)) first_state = std::min(first_state, kk);
-        else first_load = std::min(first_load, kk);
-        continue;
-      }
-      if (clump[k] < 0) {
-        kick(v[k], w[k], f, t, im[k], ii[k], h);  // end of step n
-        kick(v[k], w[k], f, t, im[k], ii[k], h);  // start of step n+1
-        drift(x[k], v[k], dt);
-      }
-      md2 = std::max(md2, (x[k] - xb[k]).squaredNorm());
-    }
-    ThreadScratch& ts = thread_[static_cast<std::size_t>(omp_get_thread_num())];
-    ts.max_disp2 = md2;
-    if (bad) {
-      ts.bad = true;
-      ts.first_bad_state = std::min(ts.first_bad_state, first_state);
-      ts.first_bad_load = std::min(ts.first_bad_load, first_load);
-    }
-  }
-  double md2 = 0.0;
-  for (const auto& ts : thread_) md2 = std::max(md2, ts.max_disp2);
-  max_disp_ = std::sqrt(md2);
-}
 
 // ---------------------------------------------------------------------------------------------
 // coupling API

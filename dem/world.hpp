@@ -105,6 +105,8 @@ struct WallContactInfo {
   Vec3 point = Vec3::Zero();
 };
 
+struct WorldCheckpoint;  // dem/world_checkpoint.hpp
+
 class World {
  public:
   World(WorldConfig config, ContactParams particle_particle, ContactParams particle_wall);
@@ -187,6 +189,14 @@ class World {
   // Whether particle `index` is on the allowed side of every wall set that contains particles.
   bool contained(std::size_t index, std::string* which_wall = nullptr) const;
 
+  // ---- checkpoint / restart (dem/world_checkpoint.hpp, world_checkpoint.cpp) ----
+  // Everything the next step depends on, between steps (after initialize).
+  WorldCheckpoint checkpoint() const;
+  // Replaces the state by `c` (initialising first if needed): stepping on is bit-identical to
+  // the run that wrote it, for the same thread count. SetupError (nothing changed) when `c`
+  // does not fit this world (particle count, radii, wall sets, grid, inconsistent arrays).
+  void restore(const WorldCheckpoint& c);
+
  private:
   void validate() const;
   void choose_time_step();
@@ -195,11 +205,12 @@ class World {
   void refresh_wall_geometry();
   void rebuild_lists(bool allow_reorder);
   void contact_pass(double dt_increment);
-  void reduce_and_kick(bool kick);
+  enum class ReduceSweep { loads_only, kick, kick_and_drift };
+  template <ReduceSweep sweep>
+  void reduce_sweep();
   void check_finite() const;
   void first_half_and_drift();
   void middle_of_step();
-  void reduce_kick_drift();
 
   WorldConfig config_;
   ContactParams pp_, pw_;

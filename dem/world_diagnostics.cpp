@@ -5,15 +5,12 @@
 #include <sstream>
 
 #include "dem/world.hpp"
+#include "dem/message_format.hpp"
 
 namespace thixodem::dem {
 namespace {
-std::string g(double x) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.6g", x);
-  return b;
-}
-std::string vec(const Vec3& v) { return "(" + g(v.x()) + ", " + g(v.y()) + ", " + g(v.z()) + ")"; }
+std::string g(double x) { return format_number(x); }
+std::string vec(const Vec3& v) { return format_vector(v); }
 }  // namespace
 
 EnergyReport World::energies() const {

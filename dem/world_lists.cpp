@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "dem/world.hpp"
+#include "dem/message_format.hpp"
 
 namespace thixodem::dem {
 namespace {
@@ -26,11 +27,7 @@ std::uint64_t morton3(std::uint32_t x, std::uint32_t y, std::uint32_t z) {
   return spread3(x) | spread3(y) << 1 | spread3(z) << 2;
 }
 
-std::string g(double x) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.6g", x);
-  return b;
-}
+std::string g(double x) { return format_number(x); }
 }  // namespace
 
 void World::rebuild_lists(bool allow_reorder) {
