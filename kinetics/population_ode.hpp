@@ -60,6 +60,24 @@ struct PopulationState {
   double x_d_inert = 0.0;    // the inert, shear-dispersed part of x_d (reflocculate = false)
 };
 
+// PopulationState ↔ the integrators' state vector y = (x_h, x_d, x_f, x_i) of population_rhs.hpp
+// (the reported x_d is y_d + y_i: Eq 14 counts the inert, shear-dispersed pool as dispersed).
+inline void to_population_vector(const PopulationState& s, double* y) {
+  y[0] = s.x_h;
+  y[1] = s.x_d - s.x_d_inert;
+  y[2] = s.x_f;
+  y[3] = s.x_d_inert;
+}
+inline PopulationState from_population_vector(const double* y, double t_s) {
+  PopulationState s;
+  s.t_s = t_s;
+  s.x_h = y[0];
+  s.x_d = y[1] + y[3];
+  s.x_f = y[2];
+  s.x_d_inert = y[3];
+  return s;
+}
+
 struct PopulationSample {
   PopulationState state;
   int segment = -1;                 // index of the segment that ends/contains t (-1: start)

@@ -50,13 +50,6 @@ PopulationRhsData rhs_data(const Rates& r, HydrationDraw draw) {
   return d;
 }
 
-void to_array(const PopulationState& s, double* y) {
-  y[H_] = s.x_h;
-  y[D_] = s.x_d - s.x_d_inert;
-  y[F_] = s.x_f;
-  y[I_] = s.x_d_inert;
-}
-
 }  // namespace
 
 const char* rest_segment_check_name(RestSegmentCheck c) {
@@ -149,7 +142,7 @@ void rest_segment_advance(const PopulationRhsData& d, const double* y0, double t
 RestSegmentValidity rest_segment_validity(const Rates& r, HydrationDraw draw,
                                           const PopulationState& s0, double tau_s) {
   double y0[population_dim];
-  to_array(s0, y0);
+  to_population_vector(s0, y0);
   return detail::rest_segment_validity(rhs_data(r, draw), y0, tau_s);
 }
 
@@ -157,15 +150,9 @@ PopulationState rest_segment_state(const Rates& r, HydrationDraw draw, const Pop
                                    double tau_s) {
   if (!(tau_s >= 0.0)) throw std::invalid_argument("rest segment: time must be >= 0 s");
   double y0[population_dim], y[population_dim];
-  to_array(s0, y0);
+  to_population_vector(s0, y0);
   detail::rest_segment_advance(rhs_data(r, draw), y0, tau_s, y);
-  PopulationState s;
-  s.t_s = s0.t_s + tau_s;
-  s.x_h = y[H_];
-  s.x_d = y[D_] + y[I_];
-  s.x_f = y[F_];
-  s.x_d_inert = y[I_];
-  return s;
+  return from_population_vector(y, s0.t_s + tau_s);
 }
 
 }  // namespace thixodem::kinetics

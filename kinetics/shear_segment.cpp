@@ -65,13 +65,6 @@ void fill_solution(double aN, double b, double c, const double* y0,
   sol.rho0 = -(p0 * A0.a + sol.B13 * A0.ad) / (p0 * A0.b + sol.B13 * A0.bd);
 }
 
-void to_array(const PopulationState& s, double* y) {
-  y[H_] = s.x_h;
-  y[D_] = s.x_d - s.x_d_inert;
-  y[F_] = s.x_f;
-  y[I_] = s.x_d_inert;
-}
-
 }  // namespace
 
 const char* shear_segment_check_name(ShearSegmentCheck c) {
@@ -153,7 +146,7 @@ ShearSegmentValidity shear_segment_validity(const Rates& r, const PopulationOpti
                                             const PopulationState& s0, double shear_rate_per_s,
                                             double tau_s) {
   double y0[population_dim];
-  to_array(s0, y0);
+  to_population_vector(s0, y0);
   detail::ShearSegmentSolution sol;
   return detail::prepare_shear_segment(
       shear_data(r, shear_rate_per_s, options.reflocculate,
@@ -167,18 +160,12 @@ PopulationState shear_segment_state(const Rates& r, const PopulationState& s0,
     throw std::invalid_argument("shear segment: c, aN and beta must be > 0");
   if (!(tau_s >= 0.0)) throw std::invalid_argument("shear segment: time must be >= 0 s");
   double y0[population_dim], y[population_dim];
-  to_array(s0, y0);
+  to_population_vector(s0, y0);
   // The solution's constants, without the validity verdict (the caller's responsibility).
   detail::ShearSegmentSolution sol;
   fill_solution(r.aN_per_s, r.beta_per_s, r.c_per_s(shear_rate_per_s), y0, sol);
   detail::shear_segment_advance(sol, tau_s, y);
-  PopulationState s;
-  s.t_s = s0.t_s + tau_s;
-  s.x_h = y[H_];
-  s.x_d = y[D_] + y[I_];
-  s.x_f = y[F_];
-  s.x_d_inert = y[I_];
-  return s;
+  return from_population_vector(y, s0.t_s + tau_s);
 }
 
 }  // namespace thixodem::kinetics
