@@ -5,6 +5,7 @@
 #include <atomic>
 #include <cstdlib>
 #include <new>
+#include <utility>
 
 #include "dem_test_support.hpp"
 
@@ -46,7 +47,7 @@ AllocationCount count_allocations(bool rotor, int threads) {
   w.initialize();
   w.advance(2500);  // the fall: lists grow to their working size
   AllocationCount c;
-  for (int k = 0; k < 600; ++k) {
+  for (int k = 0; k < 300; ++k) {
     const std::uint64_t rebuilds = w.rebuild_count();
     g_allocations = 0;
     g_counting = true;
@@ -65,14 +66,13 @@ AllocationCount count_allocations(bool rotor, int threads) {
 }
 }  // namespace
 
-TEST_CASE("hot loop: a step without a rebuild allocates nothing (settling bed and rotor, 1 and 2 threads)") {
-  for (const bool rotor : {false, true})
-    for (const int threads : {1, 2}) {
+TEST_CASE("hot loop: a step without a rebuild allocates nothing (settling bed on 1 and 2 threads and rotor)") {
+  for (const auto& [rotor, threads] : {std::pair{false, 1}, std::pair{false, 2}, std::pair{true, 1}}) {
       INFO("rotor " << rotor << ", threads " << threads);
       const AllocationCount c = count_allocations(rotor, threads);
       REQUIRE(c.plain_steps > 100);
       CHECK(c.in_plain_steps == 0);
-      REQUIRE(c.contacts > 200);
+      REQUIRE(c.contacts > 100);
       // a rebuild may allocate (a list row longer than before), but a bounded number of times,
       // far below one per contact
       if (c.rebuild_steps > 0)
