@@ -1,20 +1,27 @@
-// `thixodem dem SCENE.toml [-o DIR] [--threads N] [--steps S] [-q]`
+// `thixodem dem SCENE.toml [-o DIR] [--threads N] [--steps S] [--checkpoint-interval-s T]
+//                [--restart DIR/checkpoint.h5] [-q]`
 //
 // Reads a DEM scene (docs/DEM_IO.md; io/scene_dem.hpp), builds and initialises the world,
 // prints the time step (dt, dt/dt_crit, what limits it), runs it with a progress line on stderr
 // (simulated time, steps/s, ETA) for runs longer than a few seconds, writes DIR/dem.h5,
 // DIR/dem.xdmf and DIR/dem_timeseries.csv (io/dem_output.hpp) and prints a summary (final
-// energies, contacts, maximum overlap, wall forces and torques).
+// energies, contacts, maximum overlap, wall forces and torques). DIR/checkpoint.h5 holds the
+// whole state every checkpoint interval and at the end (io/dem_checkpoint.hpp); --restart
+// continues from one to the scene's end, rewriting the three files so that they are those of
+// the uninterrupted run (bit-identical for the same thread count).
 //
 // Exit status: 0 done; 2 bad input (scene problem, including the engine's set-up refusals:
 // initial overlaps, particles outside their walls, dt above critical) before anything is
-// written; 1 a NaN/Inf fault during the run (diagnostic printed; the files are written with
+// written, or an unusable checkpoint (damaged, another scene); 130 / 143 interrupted by
+// SIGINT / SIGTERM (a checkpoint of the state reached is written, the result files are not:
+// --restart writes them complete); 1 a NaN/Inf fault during the run (diagnostic printed; the files are written with
 // status = "faulted" and the last good snapshot) or an internal error.
 #include <CLI/CLI.hpp>
 #include <unistd.h>
 
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <algorithm>
@@ -25,6 +32,8 @@
 
 #include "app/commands.hpp"
 #include "dem/world.hpp"
+#include "dem/world_checkpoint.hpp"
+#include "io/dem_checkpoint.hpp"
 #include "io/dem_output.hpp"
 #include "io/input_error.hpp"
 #include "io/scene_dem.hpp"
@@ -52,27 +61,102 @@ std::string duration_text(double s) {
   return b;
 }
 
+// SIGINT / SIGTERM during a run: the loop writes a checkpoint of the current state and stops
+// (exit 128 + signal), so that an interrupted run loses nothing; a second signal kills at once.
+// A signal handler can only reach static storage, hence this one file-local flag.
+volatile std::sig_atomic_t stop_signal = 0;
+void on_stop_signal(int sig) {
+  stop_signal = sig;
+  std::signal(sig, SIG_DFL);
+}
+class StopOnSignals {
+ public:
+  StopOnSignals() {
+    stop_signal = 0;
+    old_int_ = std::signal(SIGINT, on_stop_signal);
+    old_term_ = std::signal(SIGTERM, on_stop_signal);
+  }
+  ~StopOnSignals() {
+    std::signal(SIGINT, old_int_);
+    std::signal(SIGTERM, old_term_);
+  }
+  StopOnSignals(const StopOnSignals&) = delete;
+  StopOnSignals& operator=(const StopOnSignals&) = delete;
+
+ private:
+  void (*old_int_)(int) = SIG_DFL;
+  void (*old_term_)(int) = SIG_DFL;
+};
+
 struct DemArgs {
   std::string scene;
   std::string out_dir;
   std::optional<int> threads;
   std::optional<long long> steps;
+  std::optional<double> checkpoint_interval_s;
+  std::string restart;
   bool quiet = false;
 };
 
+// 1-based number of the first line where the two texts differ (0 = equal).
+long first_differing_line(const std::string& a, const std::string& b) {
+  if (a == b) return 0;
+  long line = 1;
+  for (std::size_t i = 0; i < std::min(a.size(), b.size()); ++i) {
+    if (a[i] != b[i]) return line;
+    if (a[i] == '\n') ++line;
+  }
+  return line;
+}
+
 int run_dem_command(const DemArgs& a) {
+  const StopOnSignals signals;  // from the start: a signal during the set-up stops at step one
   const io::DemScene scene = io::read_dem_scene(a.scene);
   if (a.threads && (*a.threads < 0 || *a.threads > 64))
     throw io::InputError("--threads", std::nullopt, "threads", "expected 0 (all cores) to 64");
+  if (a.checkpoint_interval_s && !(*a.checkpoint_interval_s >= 0.0 && std::isfinite(*a.checkpoint_interval_s)))
+    throw io::InputError("--checkpoint-interval-s", std::nullopt, "checkpoint-interval-s",
+                         "expected a simulated time >= 0 (s; 0 = only at the end)");
   const auto world = io::build_dem_world(scene, a.threads);  // SetupError -> InputError (exit 2)
-  const dem::TimeStepInfo& ts = world->time_step();
+
+  // a restart: the checkpoint must be readable and belong to this scene and world before
+  // anything is written (InputError -> exit 2)
+  std::optional<io::DemCheckpoint> restart;
+  if (!a.restart.empty()) {
+    restart = io::read_dem_checkpoint(a.restart);
+    if (const long line = first_differing_line(restart->meta.scene_text, scene.text); line > 0)
+      throw io::InputError(a.restart, std::nullopt, "checkpoint",
+                           "it was written for another scene text (" + restart->meta.scene_source +
+                               ", first difference at line " + std::to_string(line) + " of " +
+                               scene.source_name + "): restart with the scene the run was started with");
+    if (const std::string why = dem::checkpoint_mismatch(*world, restart->world); !why.empty())
+      throw io::InputError(a.restart, std::nullopt, "checkpoint", "it does not fit the scene's world: " + why);
+  }
+  const dem::TimeStepInfo ts = restart ? restart->world.time_step : world->time_step();
+  const std::uint64_t start = restart ? restart->world.step : 0;
+  const std::uint64_t scene_steps = io::steps_for(scene, ts.dt_s);
   const std::uint64_t steps = a.steps ? static_cast<std::uint64_t>(*a.steps)
-                                      : io::steps_for(scene, ts.dt_s);
+                                      : (scene_steps > start ? scene_steps - start : 0);
   io::DemRunPlan plan;
   plan.steps = steps;
   plan.snapshot_every = io::snapshot_every_steps(scene, ts.dt_s);
   plan.record_every = io::timeseries_every_steps(scene, ts.dt_s);
-  const fs::path dir = a.out_dir.empty() ? fs::path("out") / fs::path(a.scene).stem() : fs::path(a.out_dir);
+  const fs::path dir = !a.out_dir.empty()  ? fs::path(a.out_dir)
+                       : restart           ? fs::path(a.restart).parent_path()
+                                           : fs::path("out") / fs::path(a.scene).stem();
+  io::DemCheckpointPlan ckp;
+  ckp.file = dir / "checkpoint.h5";
+  ckp.every_steps = io::checkpoint_every_steps(scene, ts.dt_s, a.checkpoint_interval_s);
+  const bool default_interval = !a.checkpoint_interval_s && !scene.checkpoint_interval_s;
+  ckp.min_wall_s_between = default_interval ? 60.0 : 0.0;  // default: for runs of minutes
+  ckp.stop_requested = &stop_signal;
+  ckp.meta.scene_text = scene.text;
+  ckp.meta.scene_source = scene.source_name;
+  ckp.meta.scene_name = scene.name;
+  ckp.meta.record_every = plan.record_every;
+  ckp.meta.snapshot_every = plan.snapshot_every;
+  ckp.meta.checkpoint_every = ckp.every_steps;
+  ckp.meta.end_step = scene_steps;
 
   if (!a.quiet) {
     std::printf("scene %s (%s): %zu particles, %zu wall sets, %d threads\n", scene.name.c_str(),
@@ -81,10 +165,25 @@ int run_dem_command(const DemArgs& a) {
     std::printf("dt = %s s (%s), dt_crit = %s s, dt/dt_crit = %s; limited by the %s\n",
                 g(ts.dt_s).c_str(), ts.automatic ? "automatic" : "given", g(ts.dt_crit_s).c_str(),
                 g(ts.ratio, 3).c_str(), ts.limited_by.c_str());
+    if (restart)
+      std::printf("restart from %s: step %llu (t = %s s), written by thixodem %s (%s) on %d threads%s\n",
+                  a.restart.c_str(), static_cast<unsigned long long>(start), g(restart->world.t_s).c_str(),
+                  restart->meta.version.c_str(), restart->meta.git_hash.c_str(), restart->world.threads,
+                  restart->world.threads == world->threads()
+                      ? ""
+                      : " (another thread count: the continuation equals the uninterrupted run to "
+                        "rounding, not bit for bit)");
     std::printf("run: %llu steps = %s s; snapshot every %llu steps, time-series row every %llu steps\n",
                 static_cast<unsigned long long>(steps), g(static_cast<double>(steps) * ts.dt_s).c_str(),
                 static_cast<unsigned long long>(plan.snapshot_every),
                 static_cast<unsigned long long>(plan.record_every));
+    if (ckp.every_steps > 0)
+      std::printf("checkpoint %s every %llu steps (%s s%s) and at the end\n", ckp.file.string().c_str(),
+                  static_cast<unsigned long long>(ckp.every_steps),
+                  g(static_cast<double>(ckp.every_steps) * ts.dt_s).c_str(),
+                  default_interval ? ", 5 % of the run, at most one a minute" : "");
+    else
+      std::printf("checkpoint %s at the end\n", ckp.file.string().c_str());
     std::fflush(stdout);
   }
 
@@ -93,6 +192,12 @@ int run_dem_command(const DemArgs& a) {
   info.scene_source = scene.source_name;
   info.scene_name = scene.name;
   io::DemOutput output(dir, *world, info);
+  if (restart) {
+    io::resume_dem_output(*world, output, *restart, a.restart);  // earlier snapshots and rows
+    ckp.resumed = true;
+    ckp.history = std::move(restart->history);
+    restart.reset();
+  }
 
   // Progress on stderr once the run has taken a few seconds: "\r" on a terminal, one line
   // every 10 s otherwise (logs).
@@ -115,9 +220,19 @@ int run_dem_command(const DemArgs& a) {
       printed = true;
     };
   }
-  const io::DemRunResult r = io::run_dem(*world, output, plan, cb);
+  const io::DemCheckpointRunResult cr = io::run_dem_with_checkpoints(*world, output, plan, ckp, cb);
+  const io::DemRunResult& r = cr.run;
   if (printed && tty) std::fprintf(stderr, "\n");
 
+  if (cr.interrupted) {
+    std::fprintf(stderr,
+                 "thixodem: interrupted (signal %d) at step %llu (t = %s s): checkpoint %s written; "
+                 "continue with: thixodem dem %s --restart %s\n",
+                 static_cast<int>(stop_signal), static_cast<unsigned long long>(world->step_count()),
+                 g(world->time_s()).c_str(), ckp.file.string().c_str(), a.scene.c_str(),
+                 ckp.file.string().c_str());
+    return 128 + static_cast<int>(stop_signal);
+  }
   if (r.faulted) {
     std::fprintf(stderr, "thixodem: the run stopped at step %llu: %s\n",
                  static_cast<unsigned long long>(r.fault_step), r.fault_message.c_str());
@@ -125,6 +240,9 @@ int run_dem_command(const DemArgs& a) {
                  "thixodem: %s written with status \"faulted\"; last good snapshot at step %llu\n",
                  r.files.h5.string().c_str(),
                  static_cast<unsigned long long>(output.last_snapshot_step()));
+    if (cr.has_checkpoint)
+      std::fprintf(stderr, "thixodem: last checkpoint %s at step %llu (restart with --restart)\n",
+                   ckp.file.string().c_str(), static_cast<unsigned long long>(cr.last_checkpoint_step));
     return 1;
   }
   if (a.quiet) return 0;
@@ -154,6 +272,9 @@ int run_dem_command(const DemArgs& a) {
   }
   std::printf("wrote %s, %s, %s (%zu snapshots)\n", r.files.h5.string().c_str(),
               r.files.xdmf.string().c_str(), r.files.csv.string().c_str(), output.snapshot_count());
+  std::printf("checkpoint %s at step %llu (%llu written by this run)\n", ckp.file.string().c_str(),
+              static_cast<unsigned long long>(cr.last_checkpoint_step),
+              static_cast<unsigned long long>(cr.checkpoints_written));
   return 0;
 }
 
@@ -163,7 +284,7 @@ void add_dem_command(CLI::App& root, int& exit_code) {
   auto args = std::make_shared<DemArgs>();
   CLI::App* cmd = root.add_subcommand(
       "dem", "run a DEM scene (TOML, docs/DEM_IO.md): writes DIR/dem.h5, DIR/dem.xdmf, "
-             "DIR/dem_timeseries.csv");
+             "DIR/dem_timeseries.csv, and DIR/checkpoint.h5 (restart with --restart)");
   cmd->add_option("scene", args->scene, "scene file (TOML; units in the key names)")
       ->required()
       ->check(CLI::ExistingFile);
@@ -173,8 +294,17 @@ void add_dem_command(CLI::App& root, int& exit_code) {
                   "OpenMP threads for the engine (0 = all cores); overrides the scene's `threads`")
       ->check(CLI::Range(0, 64));
   cmd->add_option("--steps", args->steps,
-                  "run this many time steps instead of the scene's steps / duration_s")
+                  "run this many time steps instead of the scene's steps / duration_s (with "
+                  "--restart: this many more steps)")
       ->check(CLI::Range(1LL, 1000000000000LL));
+  cmd->add_option("--checkpoint-interval-s", args->checkpoint_interval_s,
+                  "simulated time in s between checkpoints DIR/checkpoint.h5 (overrides the scene's "
+                  "[output] checkpoint_interval_s; default every 5 % of the run but at most one a minute of wall time; 0 = only at the end)");
+  cmd->add_option("--restart", args->restart,
+                  "continue from this checkpoint (DIR/checkpoint.h5 of a run of the same scene) to the "
+                  "scene's end; the outputs are rewritten as those of the uninterrupted run (default "
+                  "DIR: the checkpoint's directory)")
+      ->check(CLI::ExistingFile);
   cmd->add_flag("-q,--quiet", args->quiet, "write the files, print nothing (errors still go to stderr)");
   cmd->callback([args, &exit_code] { exit_code = run_dem_command(*args); });
 }

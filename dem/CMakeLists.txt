@@ -10,6 +10,7 @@ add_library(thixodem_dem STATIC
   world.cpp
   world_lists.cpp
   world_diagnostics.cpp
+  world_checkpoint.cpp     # checkpoint / restore of the whole world state (bit-identical restart)
   contact_pass.cpp
   standard_scenes.cpp
   parallel_bond.cpp        # issue 4: parallel bond law (docs/BONDS_CLUMPS.md)

@@ -221,6 +221,12 @@ DemScene read_dem_scene(const TomlDocument& doc) {
     s.duration_s = root.number("duration_s", NumberRange::positive());
   s.snapshot_interval_s = root.optional_number("snapshot_interval_s", NumberRange::positive());
   s.timeseries_interval_s = root.optional_number("timeseries_interval_s", NumberRange::positive());
+  if (auto o = root.optional_table("output")) {
+    // checkpoints of the whole state (io/dem_checkpoint.hpp): simulated time between two
+    s.checkpoint_interval_s = o->optional_number(
+        "checkpoint_interval_s", NumberRange::positive().described_as("a simulated time > 0 (s)"));
+    o->finish();
+  }
   c.threads = static_cast<int>(root.integer_or(
       "threads", 0, NumberRange::closed(0, 64).described_as("0 (all cores) to 64")));
   const auto seed = static_cast<std::uint64_t>(root.integer_or("seed", 1, NumberRange::non_negative()));
@@ -437,6 +443,12 @@ std::uint64_t every(double interval_s, double dt) {
 std::uint64_t snapshot_every_steps(const DemScene& s, double dt) {
   if (s.snapshot_interval_s) return every(*s.snapshot_interval_s, dt);
   return std::max<std::uint64_t>(1, steps_for(s, dt) / 10);  // default: 10 snapshots
+}
+
+std::uint64_t checkpoint_every_steps(const DemScene& s, double dt, std::optional<double> interval_s) {
+  if (!interval_s) interval_s = s.checkpoint_interval_s;
+  if (interval_s) return *interval_s > 0.0 ? every(*interval_s, dt) : 0;
+  return std::max<std::uint64_t>(1, steps_for(s, dt) / 20);  // default: every 5 % of the run
 }
 
 std::uint64_t timeseries_every_steps(const DemScene& s, double dt) {

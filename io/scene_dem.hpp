@@ -5,8 +5,10 @@
 //
 //   top level        name, dt_s | (automatic: dt_safety × critical), steps | duration_s,
 //                    snapshot_interval_s, timeseries_interval_s, threads, seed,
+//                    (see also [output] checkpoint_interval_s)
 //                    gravity_m_per_s2, skin_mm, overlap_tolerance, reorder_interval_steps,
 //                    domain_min_mm / domain_max_mm
+//   [output]         checkpoint_interval_s (simulated time between checkpoints, s)
 //   [particles]      a seeded random loose packing (dem/packing.hpp) in a region:
 //                    region = "annulus" | "cylinder" | "box", count, r_min_mm, r_max_mm,
 //                    density_kg_per_m3, ...
@@ -76,6 +78,7 @@ struct DemScene {
   std::optional<double> duration_s;
   std::optional<double> snapshot_interval_s;    // default: 10 snapshots over the run
   std::optional<double> timeseries_interval_s;  // default: snapshot interval / 10
+  std::optional<double> checkpoint_interval_s;  // [output]; default: run / 20 (every 5 %)
 
   // locations for error mapping
   DemSceneLocation dt_loc{"dt_s", 1};
@@ -111,5 +114,10 @@ std::uint64_t steps_for(const DemScene& scene, double dt_s);
 // Steps between snapshots / time-series rows for the time step dt (at least 1).
 std::uint64_t snapshot_every_steps(const DemScene& scene, double dt_s);
 std::uint64_t timeseries_every_steps(const DemScene& scene, double dt_s);
+// Steps between checkpoints (io/dem_checkpoint.hpp) for the time step dt: `interval_s` (the
+// command line's) when given, else the scene's [output] checkpoint_interval_s, else every 5 % of
+// the scene's run (at least 1). An interval of 0 gives 0: no periodic checkpoint (only the last).
+std::uint64_t checkpoint_every_steps(const DemScene& scene, double dt_s,
+                                     std::optional<double> interval_s = std::nullopt);
 
 }  // namespace thixodem::io

@@ -6,6 +6,8 @@ add_executable(test_dem_io
   test_scene_dem.cpp
   test_dem_output.cpp
   test_dem_cli.cpp
+  test_world_checkpoint.cpp
+  test_dem_restart.cpp
 )
 target_link_libraries(test_dem_io PRIVATE thixodem_io thixodem_dem Catch2::Catch2WithMain
                                           thixodem_warnings)
@@ -13,4 +15,8 @@ target_compile_definitions(test_dem_io PRIVATE
   THIXODEM_EXE="$<TARGET_FILE:thixodem>"
   THIXODEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_dem_io thixodem)  # the end-to-end cases run the executable
-catch_discover_tests(test_dem_io TEST_PREFIX "dem_io: ")
+# Threads that wait passively: the two-thread cases (restart bit-identity on 2 threads) take
+# ~0.05 s on an idle machine but seconds when the cores are shared and OpenMP spins at its
+# barriers. The wait policy changes no result (the sums run in the same order).
+catch_discover_tests(test_dem_io TEST_PREFIX "dem_io: "
+                     PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=passive")
