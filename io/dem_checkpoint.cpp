@@ -574,15 +574,13 @@ void resume_dem_output(dem::World& world, DemOutput& output, const DemCheckpoint
   } catch (const dem::SetupError& e) {
     throw InputError(source, std::nullopt, "checkpoint", e.what());
   }
-  // the earlier rows. DemOutput has no call to append a stored row (it computes rows from the
-  // world), so they go into its table directly: the table is a member of the non-const
-  // `output`, so writing through the const accessor's reference is well defined.
-  Table& series = const_cast<Table&>(output.timeseries());
-  if (series.names != c.history.rows.names)
+  // the earlier rows
+  try {
+    output.resume_rows(c.history.rows);
+  } catch (const std::invalid_argument&) {
     throw InputError(source, std::nullopt, "checkpoint",
                      "its time-series columns are not those of this scene's world (other walls?)");
-  if (series.rows() != 0) throw std::logic_error("resume_dem_output: the output already has rows");
-  series.columns = c.history.rows.columns;
+  }
 }
 
 // ---------------------------------------------------------------------------------------------

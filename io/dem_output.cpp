@@ -224,6 +224,14 @@ void DemOutput::record(const dem::World& world) {
   last_record_step_ = world.step_count();
 }
 
+void DemOutput::resume_rows(const Table& earlier) {
+  if (done_) throw std::logic_error("DemOutput: resume_rows after finish");
+  if (series_.rows() != 0) throw std::logic_error("DemOutput: resume_rows after record");
+  if (earlier.names != series_.names)
+    throw std::invalid_argument("the time-series columns are not those of this world");
+  series_.columns = earlier.columns;
+}
+
 void DemOutput::snapshot(const dem::World& world) {
   if (done_) throw std::logic_error("DemOutput: snapshot after finish");
   char name[32];

@@ -94,6 +94,11 @@ class DemOutput {
   void add_hook(DemSnapshotHook* hook);  // not owned; must outlive the output
 
   void record(const dem::World& world);    // one time-series row (the current state)
+  // A restarted run (io/dem_checkpoint.hpp): the rows recorded before its checkpoint, given
+  // before any record() of this output. std::invalid_argument if the columns are not this
+  // world's; std::logic_error if rows exist. last_record_step() keeps counting this output's
+  // own records only.
+  void resume_rows(const Table& earlier);
   void snapshot(const dem::World& world);  // one snapshot group, then flush
 
   // Writes the time series and the closing attributes, renames the three files into place.
