@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "io/hdf5_writer.hpp"
+#include "tests/support/cli_process.hpp"
 #include "thixodem_version.hpp"
 
 namespace fs = std::filesystem;
@@ -32,32 +33,14 @@ fs::path scratch(const std::string& name) {
   return d;
 }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  return {std::istreambuf_iterator<char>(in), {}};
-}
-
-struct Run {
-  int status = -1;
-  std::string out, err;
-};
+using test_support::has;
+using test_support::Run;
+using test_support::slurp;
 
 // Runs `thixodem ARGS` in `cwd`; stdout and stderr are captured through files outside cwd.
 Run run_thixodem(const std::string& args, const fs::path& cwd) {
-  const fs::path io = cwd.parent_path() / (cwd.filename().string() + ".io");
-  fs::create_directories(io);
-  const std::string cmd = "cd '" + cwd.string() + "' && '" + std::string(THIXODEM_EXE) + "' " + args +
-                          " >'" + (io / "out").string() + "' 2>'" + (io / "err").string() + "'";
-  const int rc = std::system(cmd.c_str());
-  Run r;
-  r.status = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-  r.out = slurp(io / "out");
-  r.err = slurp(io / "err");
-  fs::remove_all(io);
-  return r;
+  return test_support::run_program(THIXODEM_EXE, args, cwd);
 }
-
-bool has(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
 
 // CSV → columns by header name.
 std::map<std::string, std::vector<double>> read_csv(const fs::path& p) {

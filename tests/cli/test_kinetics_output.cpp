@@ -12,6 +12,7 @@
 #include "io/hdf5_writer.hpp"
 #include "io/kinetics_output.hpp"
 #include "thixodem_version.hpp"
+#include "tests/support/cli_process.hpp"
 
 namespace fs = std::filesystem;
 using thixodem::io::KineticsRunInfo;
@@ -24,10 +25,7 @@ fs::path scratch(const std::string& name) {
   fs::remove_all(d);
   return d;
 }
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  return {std::istreambuf_iterator<char>(in), {}};
-}
+using test_support::slurp;
 KineticsSeries two_rows() {
   KineticsSeries s;
   s.t_s = {0.0, 300.0};

@@ -22,6 +22,7 @@
 #include "io/dem_output.hpp"
 #include "io/hdf5_writer.hpp"
 #include "io/scene_dem.hpp"
+#include "tests/support/cli_process.hpp"
 
 using namespace dem_io_test;
 namespace io = thixodem::io;
@@ -30,10 +31,7 @@ using dem::Vec3;
 
 namespace {
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  return {std::istreambuf_iterator<char>(in), {}};
-}
+using test_support::slurp;
 
 std::size_t files_in(const fs::path& dir) {
   std::size_t n = 0;

@@ -20,6 +20,7 @@
 #include <string>
 
 #include "dem/bond_network.hpp"
+#include "tests/support/cli_process.hpp"
 #include "dem/clump_system.hpp"
 #include "dem_io_support.hpp"
 #include "io/dem_checkpoint.hpp"
@@ -98,39 +99,19 @@ rpm = 200
 )";
 }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  if (!in) throw std::runtime_error("cannot read " + p.string());
-  return {std::istreambuf_iterator<char>(in), {}};
-}
+using test_support::has;
+using test_support::Run;
+using test_support::slurp;
 
 void write(const fs::path& p, const std::string& text) {
   std::ofstream out(p, std::ios::binary);
   out << text;
 }
 
-struct Run {
-  int status = -1;
-  std::string out, err;
-};
-
 Run run_cli(const std::string& args, const fs::path& cwd) {
-  const fs::path io_dir = cwd.parent_path() / (cwd.filename().string() + ".io");
-  fs::create_directories(io_dir);
   // passive OpenMP waits: the same results, but no spinning on shared cores (2-thread runs)
-  const std::string cmd = "cd '" + cwd.string() + "' && OMP_WAIT_POLICY=passive '" +
-                          std::string(THIXODEM_EXE) + "' " + args +
-                          " >'" + (io_dir / "out").string() + "' 2>'" + (io_dir / "err").string() + "'";
-  const int rc = std::system(cmd.c_str());
-  Run r;
-  r.status = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-  r.out = slurp(io_dir / "out");
-  r.err = slurp(io_dir / "err");
-  fs::remove_all(io_dir);
-  return r;
+  return test_support::run_program(THIXODEM_EXE, args, cwd, "OMP_WAIT_POLICY=passive");
 }
-
-bool has(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
 
 std::vector<double> dataset(const H5::H5File& f, const std::string& path) {
   H5::DataSet ds = f.openDataSet(path);

@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "io/atomic_file.hpp"
+#include "tests/support/cli_process.hpp"
 
 namespace fs = std::filesystem;
 using thixodem::io::temporary_name_for;
@@ -17,10 +18,7 @@ fs::path scratch(const std::string& name) {
   fs::create_directories(d);
   return d;
 }
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  return {std::istreambuf_iterator<char>(in), {}};
-}
+using test_support::slurp;
 }  // namespace
 
 TEST_CASE("atomic write creates the target and leaves no temporary") {
