@@ -11,10 +11,18 @@
 // (atom_style sphere: id type diameter density x y z, SI) and exits: bench/peers/run_peers.sh
 // starts every code from this same packing.
 //
-// --bonded (only when the engine provides dem/bond_network.cpp; see io/CMakeLists.txt):
-// settle --settle-steps steps unbonded, bond every touching pair (dem::bond_all_touching_pairs,
-// Table 4 series-1 bond stiffness k_n 1000, k_s 400 N/m, l 0.5, unbreakable so that the bond
-// count stays fixed while timed), then time --steps steps.
+// --bonded: settle --settle-steps steps unbonded, bond every touching pair
+// (dem::bond_all_touching_pairs, Table 4 series-1 rest stiffness k_n 1000, k_s 400 N/m, l 0.5,
+// unbreakable so that the bond count stays fixed while timed), stiffen them to --bond-k-n,
+// --bond-k-s if asked (e.g. 4966/1705 N/m, the end of Eqs 16-17), then time --steps steps. The
+// bonds raise the critical step's frequency: Δt stays the scene's 1e-4 s while that is at most
+// half the bonded critical step, else it is lowered to half of it (dt_s, dt_crit_s in the JSON
+// are the stepping values, with the bonds). The bonds are evaluated inside the contact pass
+// (docs/BONDS_CLUMPS.md §7.12).
+//
+// Timing: wall_s / particle_steps_per_s (wall clock of the stepping loop) and cpu_s /
+// particle_steps_per_cpu_s (process CPU time of the loop, less sensitive to other processes on
+// a shared machine), phase_*_s (World::phase_times over the loop).
 #include <CLI/CLI.hpp>
 #include <sys/resource.h>
 
@@ -52,7 +60,16 @@ struct BenchArgs {
   std::string lammps_data;
   bool bonded = false;
   long long settle_steps = 5000;
+  double bond_k_n = 1000.0;  // N/m
+  double bond_k_s = 400.0;   // N/m
 };
+
+double process_cpu_s() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
 
 long peak_rss_kb() {
   rusage u{};
@@ -109,17 +126,22 @@ int run_bench(const BenchArgs& a) {
   const double setup_s = seconds_since(t_setup);
   std::size_t bonds = 0;
   double settle_s = 0.0, bond_dt_ratio = 0.0;
+  const double dt_scene_s = w.dt_s();
   if (a.bonded) {
     const auto t0 = clock_type::now();
     w.advance(static_cast<std::uint64_t>(a.settle_steps));
     settle_s = seconds_since(t0);
+    // create_bonds and set_bond_stiffness re-check Δt (World::recheck_time_step): a Δt above
+    // the bonded critical step would be refused, so lower it first where the target needs it
     bonds = dem::bond_all_touching_pairs(w, *net);
+    const double crit = net->critical_time_step_with(w, a.bond_k_n, a.bond_k_s);
+    if (w.dt_s() > 0.5 * crit) w.set_time_step(0.5 * crit);
+    if (a.bond_k_n != net->law().k_n || a.bond_k_s != net->law().k_s)
+      net->set_bond_stiffness(w, a.bond_k_n, a.bond_k_s);
     bond_dt_ratio = net->time_step_ratio(w);
-    // the world checks dt only at initialize (no bonds then): say so if the bonds made it unstable
-    if (bond_dt_ratio > 1.0)
-      std::fprintf(stderr, "thixodem bench dem: warning: dt/dt_crit = %.3g with the bonds (> 1: unstable)\n",
-                   bond_dt_ratio);
   }
+  const dem::PhaseTimes phases0 = w.phase_times();
+  const double cpu0 = process_cpu_s();
   const auto steps = static_cast<std::uint64_t>(a.steps);
   const std::uint64_t start = w.step_count();
   // rotor torque at t = 1 s (the peers' figure) and its mean over 0.95..1.05 s: reading it
@@ -144,8 +166,11 @@ int run_bench(const BenchArgs& a) {
     w.advance(steps);
   }
   const double wall_s = seconds_since(t0);
+  const double cpu_s = process_cpu_s() - cpu0;
+  const dem::PhaseTimes& phases = w.phase_times();
   const auto n = static_cast<double>(w.particles().size());
   const double pps = n * static_cast<double>(w.step_count() - start) / wall_s;
+  const double pps_cpu = n * static_cast<double>(w.step_count() - start) / cpu_s;
   double z_top = -std::numeric_limits<double>::infinity();
   for (const auto& x : w.particles().x) z_top = std::max(z_top, x.z());
   const dem::ContactStats st = w.contact_stats();
@@ -158,6 +183,13 @@ int run_bench(const BenchArgs& a) {
     j["threads"] = w.threads();
     j["wall_s"] = wall_s;
     j["particle_steps_per_s"] = pps;
+    j["cpu_s"] = cpu_s;
+    j["particle_steps_per_cpu_s"] = pps_cpu;
+    j["phase_integrate_s"] = phases.integrate_s - phases0.integrate_s;
+    j["phase_neighbor_s"] = phases.neighbor_s - phases0.neighbor_s;
+    j["phase_contact_s"] = phases.contact_s - phases0.contact_s;
+    j["phase_extensions_s"] = phases.extensions_s - phases0.extensions_s;
+    j["phase_other_s"] = phases.other_s() - phases0.other_s();
     j["peak_rss_kb"] = peak_rss_kb();
     j["top_z_mm"] = z_top * 1e3;
     j["rebuilds"] = w.rebuild_count();
@@ -185,6 +217,9 @@ int run_bench(const BenchArgs& a) {
       j["settle_s"] = settle_s;
       j["bonds"] = bonds;
       j["bond_dt_ratio"] = bond_dt_ratio;
+      j["bond_k_n_N_per_m"] = net->law().k_n;
+      j["bond_k_s_N_per_m"] = net->law().k_s;
+      j["dt_scene_s"] = dt_scene_s;
     }
     j["version"] = thixodem::version;
     j["git_hash"] = thixodem::git_hash;
@@ -195,11 +230,17 @@ int run_bench(const BenchArgs& a) {
               a.scene.c_str(), a.bonded ? " (bonded)" : "", w.particles().size(), w.threads(),
               w.dt_s(), w.time_step().ratio);
   if (a.bonded)
-    std::printf("settled %lld steps in %.2f s, then bonded %zu touching pairs (dt/dt_crit with bonds %.3g)\n",
-                a.settle_steps, settle_s, bonds, bond_dt_ratio);
+    std::printf("settled %lld steps in %.2f s, then bonded %zu touching pairs (k_n %g, k_s %g N/m; "
+                "dt %g s, dt_crit with bonds %g s, ratio %.3g)\n",
+                a.settle_steps, settle_s, bonds, net->law().k_n, net->law().k_s, w.dt_s(),
+                w.time_step().dt_crit_s, bond_dt_ratio);
   std::printf("set-up (packing + initialize) %.2f s; stepping loop: %llu steps in %.3f s\n", setup_s,
               static_cast<unsigned long long>(steps), wall_s);
-  std::printf("particle-steps/s: %.4g\n", pps);
+  std::printf("particle-steps/s: %.4g (per CPU second of the process: %.4g)\n", pps, pps_cpu);
+  std::printf("phases (wall s): integrate %.3f, neighbour lists %.3f, contacts %.3f, extensions %.3f, other %.3f\n",
+              phases.integrate_s - phases0.integrate_s, phases.neighbor_s - phases0.neighbor_s,
+              phases.contact_s - phases0.contact_s, phases.extensions_s - phases0.extensions_s,
+              phases.other_s() - phases0.other_s());
   std::printf("peak RSS %ld kB; %llu list rebuilds, %llu reorders; top particle centre z = %.2f mm\n",
               peak_rss_kb(), static_cast<unsigned long long>(w.rebuild_count()),
               static_cast<unsigned long long>(w.reorder_count()), z_top * 1e3);
@@ -238,6 +279,14 @@ void add_bench_dem_command(CLI::App& bench, int& exit_code) {
   cmd->add_option("--settle-steps", args->settle_steps,
                   "with --bonded: unbonded settling steps before bonding (default 5000 = 0.5 s)")
       ->check(CLI::Range(0LL, 100000000LL));
+  cmd->add_option("--bond-k-n", args->bond_k_n,
+                  "with --bonded: bond normal stiffness k_n in N/m (default 1000, Table 4 series 1 "
+                  "at rest; 4966 = end of Eqs 16-17); dt is lowered to half the bonded critical "
+                  "step if needed")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--bond-k-s", args->bond_k_s,
+                  "with --bonded: bond shear stiffness k_s in N/m (default 400; 1705 = end of Eqs 16-17)")
+      ->check(CLI::PositiveNumber);
   cmd->callback([args, &exit_code] { exit_code = run_bench(*args); });
 }
 

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <numeric>
 #include <stdexcept>
@@ -49,6 +50,12 @@ std::string_view to_string(BondRefusal why) noexcept {
 }
 
 namespace {
+
+std::string g(double x) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.6g", x);
+  return b;
+}
 
 bool same_clump(const Particles& p, std::uint32_t i, std::uint32_t j) {
   return p.clump[i] >= 0 && p.clump[i] == p.clump[j];
@@ -135,7 +142,30 @@ BondCreation BondNetwork::create_bonds(World& world, std::span<const IdPair> pai
     }
     ++out.created;
   }
+  if (out.created > 0) recheck_or_undo_creation(world, bonds_.size() - out.created);
   return out;
+}
+
+void BondNetwork::recheck_or_undo_creation(World& world, std::size_t first_new) {
+  // The new bonds (stiffer than the contacts alone) lower the critical step: an automatic Δt
+  // follows; a fixed Δt now above it is refused and the creation undone (newest first).
+  try {
+    world.recheck_time_step();
+  } catch (const SetupError& e) {
+    const std::size_t created = bonds_.size() - first_new;
+    for (std::size_t s = bonds_.size(); s-- > first_new;) {
+      const BondState& b = bonds_[s];
+      world.set_pair_state(b.i, b.j, PairState::dispersed, -1);
+      for (const std::uint32_t q : {b.i, b.j}) {
+        --bond_count_[q];
+        release_particle(world, q);
+      }
+      bonds_.pop_back();
+    }
+    throw SetupError("bonding refused: the " + std::to_string(created) +
+                     " new bonds (k_n = " + g(law_.k_n) + " N/m, k_s = " + g(law_.k_s) + " N/m) would make the fixed time step unstable; "
+                     "no bond was created. " + e.what());
+  }
 }
 
 std::int64_t BondNetwork::find(const World& world, std::uint32_t id_i, std::uint32_t id_j) const {
@@ -169,7 +199,25 @@ BondDeletion BondNetwork::delete_bonds(World& world, std::span<const IdPair> pai
   return out;
 }
 
-void BondNetwork::set_bond_stiffness(double k_n, double k_s, StoredLoadPolicy policy) {
+void BondNetwork::set_bond_stiffness(World& world, double k_n, double k_s, StoredLoadPolicy policy) {
+  BondLaw trial = law_;
+  trial.k_n = k_n;
+  trial.k_s = k_s;
+  check_bond_law(trial);  // std::invalid_argument, nothing changed
+  if (world.initialized() && !bonds_.empty()) {
+    // the critical step depends on the law only (not on the stored loads): try it first
+    const BondLaw old = law_;
+    law_ = trial;
+    try {
+      world.recheck_time_step();
+    } catch (const SetupError& e) {
+      law_ = old;
+      throw SetupError("bond stiffness k_n = " + g(k_n) + " N/m, k_s = " + g(k_s) +
+                       " N/m refused (kept k_n = " + g(old.k_n) + ", k_s = " + g(old.k_s) +
+                       " N/m): the fixed time step would be unstable. " + e.what());
+    }
+    law_ = old;
+  }
   dem::set_bond_stiffness(law_, bonds_, k_n, k_s, policy);
 }
 
@@ -188,13 +236,20 @@ double BondNetwork::elastic_energy() const {
 }
 
 double BondNetwork::critical_time_step(const World& world) const {
+  return critical_time_step_with(world, law_.k_n, law_.k_s);
+}
+
+double BondNetwork::critical_time_step_with(const World& world, double k_n, double k_s) const {
   if (bonds_.empty()) return std::numeric_limits<double>::infinity();
   const Particles& p = world.particles();
   const ContactParams& c = world.particle_params();
+  BondLaw law = law_;
+  law.k_n = k_n;
+  law.k_s = k_s;
   double w_max = 0.0;
   for (const BondState& b : bonds_) {
     const double I_i = 1.0 / p.inv_inertia[b.i], I_j = 1.0 / p.inv_inertia[b.j];
-    w_max = std::max(w_max, bonded_pair_max_angular_frequency(b, law_, c.k_n, c.k_s, p.mass[b.i],
+    w_max = std::max(w_max, bonded_pair_max_angular_frequency(b, law, c.k_n, c.k_s, p.mass[b.i],
                                                               p.mass[b.j], I_i, I_j, p.radius[b.i],
                                                               p.radius[b.j]));
   }
@@ -273,10 +328,17 @@ void BondNetwork::after_rebuild(World& world) {
   const Particles& p = world.particles();
   scratch_slots_.clear();
   scratch_causes_.clear();
-  // Bonded pairs that the rebuild dropped (farther apart than r_i + r_j + skin). The engine's
-  // list keeps only pairs within reach (dem/neighbor_grid.cpp), so such a bond could no longer
-  // be found through the list; it is ended — physically it has long passed σ_c unless σ_c = ∞
-  // (a stretch of a skin, ≥ 0.75 mm here, against 1 µm at the tensile strength of Table 4).
+  // Bonds inside one clump: the rigid body supersedes them (a merge always requests a rebuild,
+  // so this runs before any force is computed with the two particles rigidly joined). Listed
+  // first, so that this cause wins over "separated" (the list drops same-clump pairs).
+  for (std::size_t s = 0; s < bonds_.size(); ++s)
+    if (same_clump(p, bonds_[s].i, bonds_[s].j)) {
+      scratch_slots_.push_back(static_cast<std::uint32_t>(s));
+      scratch_causes_.push_back(BondEnd::absorbed_into_clump);
+    }
+  // Bonded pairs that the rebuild dropped. The engine's list keeps bonded pairs at any distance
+  // (dem/neighbor_grid.cpp), so this is a safeguard: a bond whose pair cannot be found through
+  // the list any more is ended.
   for (const LostPair& lp : world.lost_pairs()) {
     if (lp.state != PairState::bonded || lp.law_slot < 0 ||
         static_cast<std::size_t>(lp.law_slot) >= bonds_.size())
@@ -288,13 +350,6 @@ void BondNetwork::after_rebuild(World& world) {
       scratch_causes_.push_back(BondEnd::separated);
     }
   }
-  // Bonds inside one clump: the rigid body supersedes them (a merge always requests a rebuild,
-  // so this runs before any force is computed with the two particles rigidly joined).
-  for (std::size_t s = 0; s < bonds_.size(); ++s)
-    if (same_clump(p, bonds_[s].i, bonds_[s].j)) {
-      scratch_slots_.push_back(static_cast<std::uint32_t>(s));
-      scratch_causes_.push_back(BondEnd::absorbed_into_clump);
-    }
   if (!scratch_slots_.empty()) {
     std::vector<std::uint32_t> order(scratch_slots_.size());
     std::iota(order.begin(), order.end(), 0U);
@@ -309,28 +364,49 @@ void BondNetwork::after_rebuild(World& world) {
     }
     end_bonds(world, slots, causes);
   }
-  if (renumbered_) resort(world);
+  resort(world);
 }
 
 void BondNetwork::resort(World& world) {
-  // Bonds in particle order, so that the bond pass walks the particle arrays (already in cell
-  // order after the renumbering) nearly sequentially.
-  renumbered_ = false;
+  // Bonds in the pair list's entry order (rows by particle, already in cell order after a
+  // renumbering): the contact pass then reads the bond storage sequentially, and the separate
+  // bond pass walks the particle arrays nearly in order. Usually the identity between
+  // renumberings: then nothing moves.
   const std::size_t nb = bonds_.size();
-  std::vector<std::uint32_t> perm(nb);
-  std::iota(perm.begin(), perm.end(), 0U);
-  auto key = [&](std::uint32_t s) {
-    const BondState& b = bonds_[s];
-    return std::pair(std::min(b.i, b.j), std::max(b.i, b.j));
-  };
-  std::sort(perm.begin(), perm.end(), [&](std::uint32_t a, std::uint32_t b) { return key(a) < key(b); });
+  if (nb == 0) return;
+  const PairList& l = world.pair_list();
+  std::vector<std::uint32_t>& perm = scratch_slots_;
+  perm.clear();
+  bool identity = true;
+  for (std::uint32_t i = 0; i + 1 < l.offset.size(); ++i)
+    for (std::uint32_t e = l.offset[i]; e < l.offset[i + 1]; ++e) {
+      if (l.state[e] != PairState::bonded) continue;
+      const std::int32_t s = l.law_slot[e];
+      if (s < 0 || static_cast<std::size_t>(s) >= nb) continue;
+      identity = identity && static_cast<std::size_t>(s) == perm.size();
+      perm.push_back(static_cast<std::uint32_t>(s));
+    }
+  if (perm.size() != nb) {
+    // not every bond is listed (cannot happen after after_rebuild): sort by particle instead
+    perm.resize(nb);
+    std::iota(perm.begin(), perm.end(), 0U);
+    auto key = [&](std::uint32_t s) {
+      const BondState& b = bonds_[s];
+      return std::pair(std::min(b.i, b.j), std::max(b.i, b.j));
+    };
+    std::sort(perm.begin(), perm.end(), [&](std::uint32_t a, std::uint32_t b) { return key(a) < key(b); });
+    identity = false;
+  }
+  if (identity) return;
   std::vector<BondState> sorted(nb);
   for (std::size_t s = 0; s < nb; ++s) sorted[s] = bonds_[perm[s]];
   bonds_.swap(sorted);
   for (std::size_t s = 0; s < nb; ++s) {
+    if (perm[s] == s) continue;
     const BondState& b = bonds_[s];
     world.set_pair_state(b.i, b.j, PairState::bonded, static_cast<std::int32_t>(s));
   }
+  perm.clear();
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -349,23 +425,40 @@ void BondNetwork::on_reorder(std::span<const std::uint32_t> old_index) {
     for (std::size_t k = 0; k < n; ++k) c[k] = bond_count_[old_index[k]];
     bond_count_.swap(c);
   }
-  renumbered_ = true;
 }
 
-void BondNetwork::add_forces(World& world, ForceBuffers& buffers) {
+void BondNetwork::bookkeeping(World& world) {
   ensure_sized(world);
   if (world.rebuild_count() != seen_rebuild_) {
     after_rebuild(world);
     seen_rebuild_ = world.rebuild_count();
   }
+}
+
+BondPassPolicy BondNetwork::begin_contact_pass(World& world, int buffers) {
+  bookkeeping(world);
+  queue_.resize(static_cast<std::size_t>(std::max(buffers, 1)));
+  evaluated_this_step_ = true;
+  return BondPassPolicy{bonds_.data(), law_, queue_.data()};
+}
+
+void BondNetwork::add_forces(World& world, ForceBuffers& buffers) {
   // World::initialize evaluates the forces once at t = 0 without a step: no increment then.
   const double dt = world.step_count() != last_step_ ? world.dt_s() : 0.0;
   last_step_ = world.step_count();
-  const int nbuf = buffers.threads();
-  queue_.resize(static_cast<std::size_t>(nbuf));
-  const std::size_t nbonds = bonds_.size();
-  if (nbonds == 0 || evaluated_in_contact_pass_) return;
+  if (evaluated_this_step_) {  // the contact pass did it all
+    evaluated_this_step_ = false;
+    return;
+  }
+  bookkeeping(world);
+  queue_.resize(static_cast<std::size_t>(buffers.threads()));
+  separate_bond_pass(world, buffers, dt);
+}
 
+void BondNetwork::separate_bond_pass(const World& world, ForceBuffers& buffers, double dt) {
+  const int nbuf = buffers.threads();
+  const std::size_t nbonds = bonds_.size();
+  if (nbonds == 0) return;
   const Particles& p = world.particles();
   const Vec3* x = p.x.data();
   const Vec3* v = p.v.data();
@@ -430,10 +523,6 @@ void BondNetwork::add_forces(World& world, ForceBuffers& buffers) {
   }
 }
 
-BondPassPolicy BondNetwork::contact_pass_policy(int buffers) {
-  queue_.resize(static_cast<std::size_t>(std::max(buffers, 1)));
-  return BondPassPolicy{bonds_.data(), law_, queue_.data()};
-}
 
 void BondNetwork::end_of_step(World& world) {
   scratch_slots_.clear();
@@ -509,9 +598,9 @@ void BondNetwork::restore(World& world, const BondNetworkCheckpoint& c) {
     if (bond_count_[k] > 0 && p.clump[k] < 0) world.set_class(k, ParticleClass::flocculated);
   log_ = c.log;
   for (auto& q : queue_) q.clear();
+  evaluated_this_step_ = false;
   last_step_ = world.step_count();
   seen_rebuild_ = world.rebuild_count();
-  renumbered_ = false;
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -7,19 +7,31 @@
 // macro step), the per-thread break queues and the log of every bond that ended.
 //
 // How it takes part in a step (dem/step_extension.hpp; docs/BONDS_CLUMPS.md §7.1 gives the order):
-//   add_forces  — first, if the lists were rebuilt since the last call: bonds whose pair fell out
-//                 of the pair list (World::lost_pairs()) end as "separated beyond list reach",
-//                 bonds whose two particles are now in one clump end as "absorbed into clump",
-//                 and after a renumbering the bonds are re-sorted by particle index (locality);
-//                 then the BOND PASS: every intact bond, contiguous ranges per thread, thread t
-//                 writing only buffers.force[t] / torque[t]; bonds that meet σ ≥ σ_c or τ ≥ τ_c
-//                 after their update are queued in queue[t] (no topology change in the pass).
+//   contact pass — by default the engine evaluates the bonds INSIDE its contact pass
+//                 (dem/contact_pass.cpp, BondPassPolicy): first begin_contact_pass() does the
+//                 after-rebuild bookkeeping — bonds whose two particles are now in one clump end
+//                 as "absorbed into clump", bonds whose pair fell out of the pair list
+//                 (World::lost_pairs(); the list keeps bonded pairs at any distance, so this
+//                 no longer happens in the engine) end as "separated beyond list reach", and the
+//                 bonds are re-sorted into the list's entry order (sequential access in the
+//                 pass); then each range of the pass updates the bonds of its pairs from the
+//                 geometry it has already computed and scatters their loads with its own (one
+//                 pass over memory, no extension writing other ranges' buffers). Bonds that meet
+//                 σ ≥ σ_c or τ ≥ τ_c after their update are queued per range (no topology
+//                 change in the pass).
+//   add_forces  — nothing more when the contact pass evaluated the bonds this step; otherwise
+//                 (set_evaluated_in_contact_pass(false), or a network the engine cannot see
+//                 because it is wrapped in another extension) the same bookkeeping and the
+//                 separate BOND PASS: every intact bond, contiguous ranges per buffer.
 //   end_of_step — the queued breaks, merged and sorted by slot (independent of the thread
 //                 count), are applied: log entry, pair back to PairState::dispersed (it keeps
 //                 colliding through the viscous damping contact), bond removed from storage.
-// The contact pass of the engine already gives a bonded pair the viscous contact while it
-// touches (PFC 2004: the bond acts in parallel with the contact springs), so the bond pass only
-// adds the bond's own loads.
+// The contact pass gives a bonded pair the viscous contact while it touches (PFC 2004: the bond
+// acts in parallel with the contact springs), so the bond law only adds the bond's own loads.
+//
+// Time step: creating bonds and changing their stiffness re-check the world's critical step
+// (World::recheck_time_step): an automatic Δt follows it, a fixed Δt now above it is refused
+// (SetupError) and the operation is undone.
 //
 // The pair list is the map pair → bond: a bonded pair's list entry carries PairState::bonded
 // and law_slot = the bond's index in bonds() (World::set_pair_state). Every mutation here keeps
@@ -120,15 +132,12 @@ THIXODEM_BOND_INLINE bool bond_meets_strength(const BondState& b, const BondLaw&
   return tensile || shear;
 }
 
-// The bond law as the contact pass's BondedLaw policy (dem/pair_laws.hpp): lets the engine
-// evaluate each bond inside its own pair loop, where the geometry, the kinematics and the
-// force scatter are already computed (about 17 of the 45 ns a bond costs in the separate pass;
-// measured no faster overall though, docs/BONDS_CLUMPS.md §7.12 — an option, not the default).
-// Obtained from BondNetwork::contact_pass_policy() each step,
-// after the rebuild; then BondNetwork::set_evaluated_in_contact_pass(true) so that add_forces
-// does only the bookkeeping. The pass's pair (k.i < k.j by current index) may be the bond's
-// pair in the other orientation (after a renumbering): the kinematics are then mirrored into
-// the bond's frame and the loads mirrored back.
+// The bond law as the contact pass's BondedLaw policy (dem/pair_laws.hpp): the engine evaluates
+// each bond inside its own pair loop, where the geometry, the kinematics and the force scatter
+// are already computed (docs/BONDS_CLUMPS.md §7.12). Obtained from
+// BondNetwork::begin_contact_pass() each step. The pass's pair (its owner first) may be the
+// bond's pair in the other orientation: the kinematics are then mirrored into the bond's frame
+// and the loads mirrored back.
 struct BondPassPolicy {
   static constexpr bool active = true;
   BondState* bonds = nullptr;
@@ -165,11 +174,16 @@ class BondNetwork final : public StepExtension {
   // particle that is not clumped gets ParticleClass::flocculated. Refused pairs are returned
   // with the reason; the others are bonded in the order given.
   BondCreation create_bonds(World& world, std::span<const IdPair> pairs);
+  // Then World::recheck_time_step(): an automatic Δt follows the new critical step; if the
+  // world's fixed Δt is above it, the bonds just created are removed again (no log entry,
+  // classes restored) and the SetupError is rethrown — nothing changed.
   // Removes the bonds of the given pairs (logged with cause `deleted`).
   BondDeletion delete_bonds(World& world, std::span<const IdPair> pairs);
   // Eqs 16-17: new k_n, k_s (N/m) for every bond; stored loads kept unless asked
-  // (dem/parallel_bond.hpp set_bond_stiffness). Throws std::invalid_argument (nothing changed).
-  void set_bond_stiffness(double k_n, double k_s,
+  // (dem/parallel_bond.hpp set_bond_stiffness). Throws std::invalid_argument for a bad
+  // stiffness; then World::recheck_time_step() as for create_bonds: SetupError (and nothing
+  // changed) when the world's fixed Δt would be above the new critical step.
+  void set_bond_stiffness(World& world, double k_n, double k_s,
                           StoredLoadPolicy policy = StoredLoadPolicy::keep);
   // Strengths may change too (a law per kinetics state); stiffness through the call above.
   void set_bond_strength(double sigma_c_Pa, double tau_c_Pa);
@@ -188,18 +202,22 @@ class BondNetwork final : public StepExtension {
   double elastic_energy() const;  // Σ bond_elastic_energy, J
   double elastic_energy(const World& /*world*/) const override { return elastic_energy(); }
   // Smallest critical step of the bonded pairs with the contact springs in parallel, s (∞ when
-  // there is no bond). World::initialize asks it; after creating bonds or stiffening them the
-  // caller calls World::recheck_time_step() (an automatic Δt follows, a fixed one too large is
-  // refused).
+  // there is no bond). World::initialize and World::recheck_time_step ask it (create_bonds and
+  // set_bond_stiffness call the latter).
   double critical_time_step(const World& world) const override;
+  // The same for the current bonds with stiffness k_n, k_s (N/m) instead of the law's: what
+  // set_bond_stiffness would lead to (e.g. to lower a fixed Δt first).
+  double critical_time_step_with(const World& world, double k_n, double k_s) const;
   double time_step_ratio(const World& world) const;  // dt / critical_time_step
 
-  // ---- fused evaluation (optional; see BondPassPolicy) ----
-  // The policy for this step's contact pass (`buffers` = the pass's force buffers). Valid until
-  // the next topology change (create/delete/restore, or this network's add_forces/end_of_step).
-  BondPassPolicy contact_pass_policy(int buffers);
-  // true: the engine evaluates the bonds in its contact pass; add_forces then only does the
-  // after-rebuild bookkeeping (lost pairs, clumps, re-sort) and end_of_step the queued breaks.
+  // ---- evaluation inside the engine's contact pass (the default; see BondPassPolicy) ----
+  // Called by the contact pass (dem/contact_pass.cpp) before it runs: the after-rebuild
+  // bookkeeping, then the policy for this pass (`buffers` = the pass's force buffers); marks
+  // the bonds as evaluated for this step (add_forces then does nothing). Valid until the next
+  // topology change (create/delete/restore, end_of_step).
+  BondPassPolicy begin_contact_pass(World& world, int buffers);
+  // false: the separate bond pass in add_forces (kept for comparison, and used automatically
+  // when the engine's contact pass did not evaluate the bonds in a step).
   void set_evaluated_in_contact_pass(bool on) { evaluated_in_contact_pass_ = on; }
   bool evaluated_in_contact_pass() const { return evaluated_in_contact_pass_; }
 
@@ -217,8 +235,11 @@ class BondNetwork final : public StepExtension {
 
  private:
   void ensure_sized(const World& world);
+  void bookkeeping(World& world);  // after_rebuild once per rebuild
   void after_rebuild(World& world);
   void resort(World& world);
+  void separate_bond_pass(const World& world, ForceBuffers& buffers, double dt);
+  void recheck_or_undo_creation(World& world, std::size_t first_new);
   // Ends the bonds at the given slots (sorted ascending, unique): log, pair state, storage.
   void end_bonds(World& world, std::span<const std::uint32_t> slots, std::span<const BondEnd> causes);
   void release_particle(World& world, std::uint32_t index);
@@ -232,8 +253,8 @@ class BondNetwork final : public StepExtension {
   std::vector<BondEnd> scratch_causes_;
   std::uint64_t last_step_ = 0;     // World::step_count() of the last bond pass
   std::uint64_t seen_rebuild_ = 0;  // World::rebuild_count() already handled
-  bool renumbered_ = false;         // on_reorder since the last re-sort
-  bool evaluated_in_contact_pass_ = false;
+  bool evaluated_in_contact_pass_ = true;
+  bool evaluated_this_step_ = false;  // begin_contact_pass ran since the last add_forces
 };
 
 // For `thixodem bench dem --bonded` and tests: bonds every pair that touches now (overlap > 0,

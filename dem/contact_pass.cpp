@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "dem/bond_network.hpp"
 #include "dem/pair_laws.hpp"
 #include "dem/world.hpp"
 
@@ -128,7 +129,10 @@ void pass_range(const PassData& d, std::size_t begin, std::size_t end, Vec3* F, 
       g.arm_i[c] = arm_i;
       g.arm_j[c] = arm_j;
     }
-    // Sweep 3: the law of each pair state, and the scatter of the loads.
+    // Sweep 3: the contact law of each pair state, and the scatter of the loads. Bonded pairs
+    // are set aside for sweep 4: their candidate data are moved to the front of the block
+    // scratch (position nb ≤ c, already consumed), so no extra scratch is needed.
+    std::uint32_t nb = 0;
     for (std::uint32_t c = 0; c < nc; ++c) {
       const std::uint32_t e = cand[c] & 0x7FFFFFFFU;
       const bool touching_before = (cand[c] >> 31) != 0;
@@ -141,51 +145,38 @@ void pass_range(const PassData& d, std::size_t begin, std::size_t end, Vec3* F, 
       }
       const double nx = g.nx[c], ny = g.ny[c], nz = g.nz[c];
       const double delta = g.delta[c], arm_i = g.arm_i[c], arm_j = g.arm_j[c];
-      double fjx = 0.0, fjy = 0.0, fjz = 0.0, tjx = 0.0, tjy = 0.0, tjz = 0.0;
-      double tix = 0.0, tiy = 0.0, tiz = 0.0;
-      if (!BondedLaw::active || delta > 0.0) {
-        double f_n, ftx, fty, ftz;
-        viscous_contact(nx, ny, nz, delta, g.vx[c], g.vy[c], g.vz[c], d.sqrt_m_eff[e], d.pp, d.dt,
-                        touching_before, d.pair_xi[e].data(), f_n, ftx, fty, ftz);
-        fjx = f_n * nx + ftx;
-        fjy = f_n * ny + fty;
-        fjz = f_n * nz + ftz;
-        // torques: T_i = −arm_i n × F_t, T_j = −arm_j n × F_t
-        const double cx = ny * ftz - nz * fty, cy = nz * ftx - nx * ftz, cz = nx * fty - ny * ftx;
-        tjx = -arm_j * cx;
-        tjy = -arm_j * cy;
-        tjz = -arm_j * cz;
-        tix = -arm_i * cx;
-        tiy = -arm_i * cy;
-        tiz = -arm_i * cz;
-      }
       if constexpr (BondedLaw::active) {
         if (state == PairState::bonded) {
-          PairKinematics k;
-          k.i = i;
-          k.j = j;
-          k.distance = g.dist[c];
-          k.n = Vec3(nx, ny, nz);
-          k.overlap = delta;
-          k.arm_i = arm_i;
-          k.arm_j = arm_j;
-          k.omega_i = d.w[i];
-          k.omega_j = d.w[j];
-          k.v_rel = Vec3(g.vx[c], g.vy[c], g.vz[c]);
-          k.dt = d.dt;
-          PairLoad load;
-          bonded.apply(d.pair_slot[e], k, buffer, load);
-          fjx += load.force_j.x();
-          fjy += load.force_j.y();
-          fjz += load.force_j.z();
-          tjx += load.torque_j.x();
-          tjy += load.torque_j.y();
-          tjz += load.torque_j.z();
-          tix += load.torque_i.x();
-          tiy += load.torque_i.y();
-          tiz += load.torque_i.z();
+          const double vx = g.vx[c], vy = g.vy[c], vz = g.vz[c];
+          cand[nb] = cand[c];
+          cand_i[nb] = i;
+          g.delta[nb] = delta;
+          g.nx[nb] = nx;
+          g.ny[nb] = ny;
+          g.nz[nb] = nz;
+          g.vx[nb] = vx;
+          g.vy[nb] = vy;
+          g.vz[nb] = vz;
+          g.arm_i[nb] = arm_i;
+          g.arm_j[nb] = arm_j;
+          ++nb;
+          continue;
         }
       }
+      double f_n, ftx, fty, ftz;
+      viscous_contact(nx, ny, nz, delta, g.vx[c], g.vy[c], g.vz[c], d.sqrt_m_eff[e], d.pp, d.dt,
+                      touching_before, d.pair_xi[e].data(), f_n, ftx, fty, ftz);
+      const double fjx = f_n * nx + ftx;
+      const double fjy = f_n * ny + fty;
+      const double fjz = f_n * nz + ftz;
+      // torques: T_i = −arm_i n × F_t, T_j = −arm_j n × F_t
+      const double cx = ny * ftz - nz * fty, cy = nz * ftx - nx * ftz, cz = nx * fty - ny * ftx;
+      const double tjx = -arm_j * cx;
+      const double tjy = -arm_j * cy;
+      const double tjz = -arm_j * cz;
+      const double tix = -arm_i * cx;
+      const double tiy = -arm_i * cy;
+      const double tiz = -arm_i * cz;
       Vec3& Fj = F[j];
       Fj.x() += fjx;
       Fj.y() += fjy;
@@ -202,6 +193,47 @@ void pass_range(const PassData& d, std::size_t begin, std::size_t end, Vec3* F, 
       Ti.x() += tix;
       Ti.y() += tiy;
       Ti.z() += tiz;
+    }
+    // Sweep 4: the bonded pairs of the block: the viscous contact exactly when a dispersed
+    // pair would get it (touching by sweep 1's test: PFC 2004, the bond acts in parallel with
+    // the contact springs), plus the bond law every step, touching or not, from the geometry of
+    // sweep 2; one scatter for both. Its own loop, so that the bond law's many live values do
+    // not crowd the dispersed pairs' loop (the bond law inlined into sweep 3 measured
+    // 2.4-2.75x the unbonded step, docs/BONDS_CLUMPS.md §7.12).
+    if constexpr (BondedLaw::active) {
+      for (std::uint32_t c = 0; c < nb; ++c) {
+        const std::uint32_t e = cand[c] & 0x7FFFFFFFU;
+        const bool touching_before = (cand[c] >> 31) != 0;
+        const std::uint32_t i = cand_i[c];
+        const std::uint32_t j = d.pair_j[e];
+        const double nx = g.nx[c], ny = g.ny[c], nz = g.nz[c];
+        const double arm_i = g.arm_i[c], arm_j = g.arm_j[c];
+        PairLoad load;
+        if (d.pair_touch[e]) {
+          double f_n, ftx, fty, ftz;
+          viscous_contact(nx, ny, nz, g.delta[c], g.vx[c], g.vy[c], g.vz[c], d.sqrt_m_eff[e], d.pp,
+                          d.dt, touching_before, d.pair_xi[e].data(), f_n, ftx, fty, ftz);
+          const double cx = ny * ftz - nz * fty, cy = nz * ftx - nx * ftz, cz = nx * fty - ny * ftx;
+          load.force_j = Vec3(f_n * nx + ftx, f_n * ny + fty, f_n * nz + ftz);
+          load.torque_j = Vec3(-arm_j * cx, -arm_j * cy, -arm_j * cz);
+          load.torque_i = Vec3(-arm_i * cx, -arm_i * cy, -arm_i * cz);
+        }
+        PairKinematics k;
+        k.i = i;
+        k.j = j;
+        k.n = Vec3(nx, ny, nz);
+        k.arm_i = arm_i;
+        k.arm_j = arm_j;
+        k.omega_i = d.w[i];
+        k.omega_j = d.w[j];
+        k.v_rel = Vec3(g.vx[c], g.vy[c], g.vz[c]);
+        k.dt = d.dt;
+        bonded.apply(d.pair_slot[e], k, buffer, load);
+        F[j] += load.force_j;
+        F[i] -= load.force_j;
+        T[j] += load.torque_j;
+        T[i] += load.torque_i;
+      }
     }
     for (std::size_t i = b0; i < b1; ++i) {
       const Vec3 xi = d.x[i];
@@ -296,6 +328,17 @@ void World::contact_pass(double dt_increment) {
   d.dt = dt_increment;
   const int nt = threads_;
   const std::size_t n_sets = wall_defs_.size();
+  // A parallel-bond network registered as an extension is evaluated inside this pass (one
+  // dynamic_cast per extension per step, never per contact): its bookkeeping first, then the
+  // BondPassPolicy instantiation of the pass. Without bonds the plain pass runs.
+  BondPassPolicy bond_policy;
+  bool with_bonds = false;
+  for (StepExtension* e : extensions_)
+    if (auto* net = dynamic_cast<BondNetwork*>(e); net && net->evaluated_in_contact_pass()) {
+      bond_policy = net->begin_contact_pass(*this, nt);
+      with_bonds = net->size() > 0;
+      break;
+    }
 #pragma omp parallel num_threads(nt)
   {
     const int t = omp_get_thread_num();
@@ -321,10 +364,16 @@ void World::contact_pass(double dt_increment) {
       acc.scratch = &scratch;
       acc.candidates = ts.candidates.data();
       acc.candidate_owner = ts.candidate_owner.data();
-      NoBondedLaw bonded;
-      pass_range(d, pass_begin_[static_cast<std::size_t>(r)], pass_begin_[static_cast<std::size_t>(r) + 1],
-                 buffers_.force[static_cast<std::size_t>(r)].data(),
-                 buffers_.torque[static_cast<std::size_t>(r)].data(), acc, bonded, r);
+      const std::size_t begin = pass_begin_[static_cast<std::size_t>(r)];
+      const std::size_t end = pass_begin_[static_cast<std::size_t>(r) + 1];
+      Vec3* const F = buffers_.force[static_cast<std::size_t>(r)].data();
+      Vec3* const T = buffers_.torque[static_cast<std::size_t>(r)].data();
+      if (with_bonds) {
+        pass_range(d, begin, end, F, T, acc, bond_policy, r);
+      } else {
+        NoBondedLaw bonded;
+        pass_range(d, begin, end, F, T, acc, bonded, r);
+      }
     }
     if (nt > 1) {
 #pragma omp barrier

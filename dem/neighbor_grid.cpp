@@ -84,6 +84,14 @@ void build_pair_list(const Particles& p, const CellGrid& grid, double skin, cons
   const bool renumbered = !old_index.empty();
   const bool have_old = old.offset.size() == (renumbered ? old_index.size() + 1 : n + 1) &&
                         old.entries() > 0;
+  // Bonded pairs beyond reach are carried from the old list (only when it has special entries).
+  const bool carry_bonded = have_old && old.special > 0;
+  if (carry_bonded && renumbered) {
+    scratch.new_of_old.resize(old_index.size());
+    for (std::size_t k = 0; k < old_index.size(); ++k)
+      scratch.new_of_old[old_index[k]] = static_cast<std::uint32_t>(k);
+  }
+  const std::uint32_t* const new_of_old = renumbered ? scratch.new_of_old.data() : nullptr;
 
   // Pass 1: candidates per particle, per thread (contiguous ranges: deterministic order).
 #pragma omp parallel num_threads(nt)
@@ -125,6 +133,21 @@ void build_pair_list(const Particles& p, const CellGrid& grid, double skin, cons
           if (x < 0 || y < 0 || z < 0 || x >= grid.nx || y >= grid.ny || z >= grid.nz) continue;
           scan((static_cast<std::size_t>(z) * grid.ny + y) * grid.nx + x, false);
         }
+        if (carry_bonded) {
+          // the old owner's bonded partners that the search above cannot have found: beyond
+          // reach (the same test as scan's, which is symmetric in i and j, so a pair is never
+          // listed twice) and not in one clump
+          const std::uint32_t oi = renumbered ? old_index[i] : static_cast<std::uint32_t>(i);
+          for (std::uint32_t oe = old.offset[oi]; oe < old.offset[oi + 1]; ++oe) {
+            if (old.state[oe] != PairState::bonded) continue;
+            const std::uint32_t j = renumbered ? new_of_old[old.j[oe]] : old.j[oe];
+            if (ci >= 0 && p.clump[j] == ci) continue;
+            const double reach = ri + p.radius[j] + skin;
+            if ((p.x[j] - xi).squaredNorm() < reach * reach) continue;  // found by the search
+            buf.push_back(j);
+            ++count;
+          }
+        }
         out.offset[i + 1] = count;
       }
     }
@@ -143,7 +166,7 @@ void build_pair_list(const Particles& p, const CellGrid& grid, double skin, cons
   out.law_slot.resize(total);
   out.sqrt_m_eff.resize(total);
   // pairs carrying a law state are tracked so that the ones that fall out of reach are reported
-  const bool track_lost = have_old && old.special > 0;
+  const bool track_lost = carry_bonded;
   if (track_lost) scratch.old_found.assign(old.entries(), 0);
   std::size_t special = 0;
 
@@ -195,13 +218,9 @@ void build_pair_list(const Particles& p, const CellGrid& grid, double skin, cons
 
   out.special = special;
   if (track_lost) {
-    // pairs with a law state that fell out of reach: report them (the law decides)
-    std::vector<std::uint32_t> new_of_old;
-    if (renumbered) {
-      new_of_old.resize(old_index.size());
-      for (std::size_t k = 0; k < old_index.size(); ++k)
-        new_of_old[old_index[k]] = static_cast<std::uint32_t>(k);
-    }
+    // pairs with a law state that fell out of the list (no longer bonded: a pair state or slot
+    // of another law beyond reach; bonded pairs now inside one clump): report them (the law
+    // decides)
     const std::size_t n_old = old.offset.size() - 1;
     for (std::size_t a = 0; a < n_old; ++a)
       for (std::uint32_t e = old.offset[a]; e < old.offset[a + 1]; ++e)

@@ -13,6 +13,13 @@
 // law_slot) over from the previous lists, also across a renumbering. Cost O(N) per build,
 // parallel over particles (contiguous ranges, so the result does not depend on the thread
 // count at all).
+//
+// Bonded pairs are kept whatever their distance: a parallel bond holds across any gap until it
+// breaks (docs/BONDS_CLUMPS.md §7.4), so an old entry with PairState::bonded that the cell
+// search no longer finds (the particles moved farther apart than r_i + r_j + skin) is appended
+// to the row of its old owner (mapped through old_index), with its state, law_slot and history.
+// Each pair still appears once (the search finds a pair within reach from exactly one owner,
+// and a pair beyond reach only through this carry). Pairs inside one clump are never kept.
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -53,6 +60,7 @@ struct LostPair {
 struct BuildScratch {
   std::vector<std::vector<std::uint32_t>> per_thread;  // reused between builds
   std::vector<std::uint8_t> old_found;
+  std::vector<std::uint32_t> new_of_old;  // inverse of old_index (bonded pairs carried beyond reach)
 };
 
 // `old_index` maps new index → index in `old` (empty: no renumbering since `old` was built).

@@ -4,8 +4,10 @@
 // The contact pass (dem/contact_pass.cpp) computes the sphere–sphere geometry of every listed
 // pair once and dispatches on the entry's PairState with a switch — no virtual call:
 //   dispersed  → the viscous damping contact (dem/contact_law_viscous.hpp), while δ > 0;
-//   bonded     → the viscous contact while δ > 0 (PFC-2004: the bond acts in parallel with
-//                the contact springs) PLUS the BondedLaw policy, every step, touching or not;
+//   bonded     → the viscous contact while touching, exactly as a dispersed pair (PFC-2004: the
+//                bond acts in parallel with the contact springs) PLUS the BondedLaw policy, every
+//                step, touching or not (the list keeps bonded pairs at any distance); both in a
+//                sweep of their own after the dispersed pairs' (dem/contact_pass.cpp);
 //   same_clump → nothing (such pairs are dropped from the list at the next rebuild).
 // The bonded-pair law is a compile-time policy of the pass (a template parameter), so the
 // parallel bond of issue 4 (dem/parallel_bond.hpp: step_bond / bond_stress) is inlined into
@@ -41,7 +43,8 @@ struct PairLoad {
   Vec3 torque_j = Vec3::Zero();
 };
 
-// The policy used until the bond law is wired in: bonded pairs get the contact law only.
+// The policy of a pass without bonds (or with the bonds evaluated by their own pass): bonded
+// pairs get the contact law only.
 struct NoBondedLaw {
   static constexpr bool active = false;
   void apply(std::int32_t /*law_slot*/, const PairKinematics& /*k*/, int /*buffer*/,

@@ -54,22 +54,24 @@ enum class BreakMode : std::uint8_t { none = 0, tensile = 1, shear = 2, tensile_
 std::string_view to_string(BreakMode mode) noexcept;
 
 struct BondState {
-  std::uint32_t i = 0;  // the pair (n points from i to j): persistent ids, or indices the engine
-                        // remaps when it renumbers particles (StepExtension::on_reorder)
-  std::uint32_t j = 0;
-  BondStatus status = BondStatus::intact;
-  BreakMode break_mode = BreakMode::none;
-  double radius = 0.0;  // R̄ = l·min(r_i, r_j), m
-  double area = 0.0;    // A = πR̄², m²
-  double I = 0.0;       // πR̄⁴/4, m⁴ (second moment of area, bending)
-  double J = 0.0;       // πR̄⁴/2, m⁴ (polar moment, twisting)
-  double created_s = 0.0;
-  double broken_s = 0.0;
+  // What the per-step law and the break test read and write comes first (one contiguous block
+  // of 114 B instead of fields spread over the whole 152 B: less memory traffic per bond).
   double F_n = 0.0;             // N, > 0 compressive, along n on j
   Vec3 F_s = Vec3::Zero();      // N, shear force on j, ⊥ n
   double M_n = 0.0;             // N·m, twisting moment on j, along n
   Vec3 M_s = Vec3::Zero();      // N·m, bending moment on j, ⊥ n
   Vec3 normal = Vec3::UnitX();  // n at the last update (unit)
+  double radius = 0.0;  // R̄ = l·min(r_i, r_j), m
+  double area = 0.0;    // A = πR̄², m²
+  std::uint32_t i = 0;  // the pair (n points from i to j): persistent ids, or indices the engine
+                        // remaps when it renumbers particles (StepExtension::on_reorder)
+  std::uint32_t j = 0;
+  BondStatus status = BondStatus::intact;
+  BreakMode break_mode = BreakMode::none;
+  double I = 0.0;       // πR̄⁴/4, m⁴ (second moment of area, bending)
+  double J = 0.0;       // πR̄⁴/2, m⁴ (polar moment, twisting)
+  double created_s = 0.0;
+  double broken_s = 0.0;
 };
 
 // Kinematics of one step, supplied by the engine.

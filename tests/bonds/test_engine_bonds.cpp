@@ -303,7 +303,7 @@ TEST_CASE("engine: bond critical time step includes the contact springs in paral
   CHECK(net.critical_time_step(w) == Approx(expected).epsilon(1e-12));
   CHECK(net.time_step_ratio(w) == Approx(1e-5 / expected).epsilon(1e-12));
   // stiffening (Eqs 16-17) lowers it
-  net.set_bond_stiffness(4966.0, 1705.0);
+  net.set_bond_stiffness(w, 4966.0, 1705.0);
   CHECK(net.critical_time_step(w) < expected);
 }
 
@@ -349,10 +349,10 @@ TEST_CASE("engine: deleting bonds and changing stiffness keep the pair list and 
   // stiffness change keeps every stored load (default policy)
   std::vector<double> Fn_before;
   for (const BondState& b : net.bonds()) Fn_before.push_back(b.F_n);
-  net.set_bond_stiffness(2000.0, 800.0);
+  net.set_bond_stiffness(w, 2000.0, 800.0);
   CHECK(net.law().k_n == 2000.0);
   for (std::size_t s = 0; s < net.size(); ++s) CHECK(net.bonds()[s].F_n == Fn_before[s]);
-  CHECK_THROWS_AS(net.set_bond_stiffness(-1.0, 800.0), std::invalid_argument);
+  CHECK_THROWS_AS(net.set_bond_stiffness(w, -1.0, 800.0), std::invalid_argument);
   CHECK(net.law().k_n == 2000.0);
   // delete every third bond (by ids), in an arbitrary order, plus a pair that has no bond
   std::vector<IdPair> doomed;
@@ -380,7 +380,37 @@ TEST_CASE("engine: deleting bonds and changing stiffness keep the pair list and 
   CHECK(w.reorder_count() > reorders);
 }
 
-TEST_CASE("engine: a bonded pair pulled beyond the neighbour list reach stays bonded or ends as separated") {
+namespace {
+// Every pair appears at most once in the half list (either owner), and no row names its owner.
+void check_half_list(const World& w) {
+  const PairList& l = w.pair_list();
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> seen;
+  for (std::uint32_t i = 0; i + 1 < l.offset.size(); ++i)
+    for (std::uint32_t e = l.offset[i]; e < l.offset[i + 1]; ++e) {
+      REQUIRE(l.j[e] != i);
+      REQUIRE(l.j[e] < w.particles().size());
+      seen.emplace_back(std::min(i, l.j[e]), std::max(i, l.j[e]));
+    }
+  std::sort(seen.begin(), seen.end());
+  REQUIRE(std::adjacent_find(seen.begin(), seen.end()) == seen.end());
+}
+
+// The critical step of one bonded pair (radii a, b, touching) with the contact springs in
+// parallel: the three blocks of docs/BONDS_CLUMPS.md §1.6 / §7.7 and the damped-oscillator
+// factor of the contact's C_n (C_s = 0 here).
+double bonded_pair_critical_step(const BondLaw& law, const ContactParams& c, double a, double b) {
+  const double m_i = engine_test::sphere_mass(a), m_j = engine_test::sphere_mass(b);
+  const double I_i = 0.4 * m_i * a * a, I_j = 0.4 * m_j * b * b;
+  const double R = law.radius_coefficient * std::min(a, b);
+  const double inv_m = 1 / m_i + 1 / m_j, inv_I = 1 / I_i + 1 / I_j;
+  const double w2 = std::max({(law.k_n + c.k_n) * inv_m, 0.5 * law.k_s * R * R * inv_I,
+                              (law.k_s + c.k_s) * (inv_m + a * a / I_i + b * b / I_j) +
+                                  0.25 * law.k_n * R * R * inv_I});
+  return 2.0 / std::sqrt(w2) * (std::sqrt(1 + c.C_n * c.C_n) - c.C_n);
+}
+}  // namespace
+
+TEST_CASE("engine: a bonded pair pulled beyond the neighbour list reach stays bonded and keeps pulling") {
   BondLaw law = bond_test::series1_law();
   law.sigma_c = law.tau_c = std::numeric_limits<double>::infinity();
   const Vec3 n = bond_test::oblique_normal();
@@ -396,116 +426,266 @@ TEST_CASE("engine: a bonded pair pulled beyond the neighbour list reach stays bo
   drive.drive(w, 0, Vec3::Zero());
   drive.drive(w, 1, 0.5 * n);  // 5 µm per step: past the 0.5 mm skin in ~100 steps
   const double d0 = pair_distance(w);
+  const std::uint64_t rebuilds0 = w.rebuild_count();
+  double worst = 0.0;
   for (int k = 0; k < 200; ++k) {
     w.step();
-    if (net.size() == 1) {
-      // still bonded: the bond pulls with F = k_n stretch (the engine kept the pair listed)
-      const double stretch = pair_distance(w) - d0;
-      CHECK(w.particles().force[w.index_of(1)].dot(n) == Approx(-law.k_n * stretch).epsilon(1e-9));
-    }
+    REQUIRE(net.size() == 1);
+    const double stretch = pair_distance(w) - d0;
+    const Vec3 F_j = w.particles().force[w.index_of(1)];
+    worst = std::max(worst, (F_j + law.k_n * stretch * pair_normal(w)).norm() / (law.k_n * stretch));
   }
+  INFO("max |F + k_n stretch n| / (k_n stretch) = " << worst);
+  CHECK(worst < 1e-9);
   CHECK(pair_distance(w) - d0 > 2.0 * w.skin_m());
-  if (net.size() == 0) {  // the engine dropped the pair at a rebuild (dem/neighbor_grid.cpp)
-    REQUIRE(net.break_log().size() == 1);
-    CHECK(net.break_log()[0].cause == BondEnd::separated);
-    CHECK(to_string(BondEnd::separated) == "separated beyond list reach");
-    CHECK(w.pair_state(w.index_of(0), w.index_of(1)) == PairState::dispersed);
+  CHECK(w.rebuild_count() >= rebuilds0 + 2);
+  CHECK(w.pair_state(w.index_of(0), w.index_of(1)) == PairState::bonded);
+  CHECK(net.break_log().empty());
+  check_bookkeeping(w, net);
+  check_half_list(w);
+}
+
+TEST_CASE("engine: slow tension far beyond the list reach keeps the bond through rebuilds and a renumbering and breaks at sigma_c") {
+  // A strong bond (σ_c chosen so that the break stretch s_c = 1.6 mm is 3.2 skins): the pair
+  // is carried in the list while far beyond r_i + r_j + skin. Pulled along z; particle 0
+  // crosses a cell boundary below a spectator (id 2), which changes the Morton order of the
+  // three particles, so the world renumbers them while the pair is beyond reach.
+  BondLaw law = bond_test::series1_law();
+  const BondGeometry g = bond_geometry(r_i, r_j, law.radius_coefficient);
+  const double s_c = 1.6e-3;  // m
+  law.sigma_c = law.k_n * s_c / g.area;
+  WorldConfig cfg = quiet_config(1e-5);
+  cfg.domain_min = Vec3::Zero();
+  cfg.domain_max = Vec3::Constant(0.02);  // 4 x 4 x 4 cells of 5 mm (>= 2 r_max + skin)
+  cfg.reorder_interval_steps = 1;
+  World w(cfg, bench_contact(), bench_contact());
+  const Vec3 n = Vec3::UnitZ();
+  // Morton codes of the cells: (1, 0, 1) → 5 < (0, 0, 2) → 32, and (0, 0, 1) → 4 < 5
+  const Vec3 x0(2.5e-3, 2.5e-3, 10.3e-3);  // cell (0, 0, 2), 0.3 mm above the z = 1 layer
+  w.add_particle(x0, r_i, 2897.0);
+  w.add_particle(x0 + (r_i + r_j + 1e-8) * n, r_j, 2897.0);
+  w.add_particle(Vec3(7.5e-3, 2.5e-3, 7.0e-3), 1.5e-3, 2897.0);  // cell (1, 0, 1), never listed
+  BondNetwork net(law);
+  KinematicDriver drive;
+  w.add_extension(&net);
+  w.add_extension(&drive);
+  w.initialize();
+  const std::vector<IdPair> pair{{0, 1}};
+  REQUIRE(net.create_bonds(w, pair).created == 1);
+  const double du = s_c / 3200.0;  // stretch per step
+  const double v0 = du / w.dt_s();
+  drive.drive(w, 0, -0.5 * v0 * n);
+  drive.drive(w, 1, 0.5 * v0 * n);
+  drive.drive(w, 2, Vec3::Zero());
+  const double d0 = pair_distance(w);
+  const double reach = r_i + r_j + w.skin_m();
+
+  double worst = 0.0;
+  std::uint64_t k_break = 0;
+  double stretch_at_break = 0.0;
+  std::uint64_t rebuilds_beyond = 0, reorders_beyond = 0;
+  std::uint64_t rebuilds = w.rebuild_count(), reorders = w.reorder_count();
+  for (std::uint64_t k = 1; k <= 3300; ++k) {
     w.step();
-    CHECK(w.particles().force[w.index_of(1)].norm() == 0.0);
+    const double stretch = pair_distance(w) - d0;
+    if (w.rebuild_count() != rebuilds && pair_distance(w) > reach) {
+      rebuilds_beyond += w.rebuild_count() - rebuilds;
+      reorders_beyond += w.reorder_count() - reorders;
+      check_half_list(w);
+    }
+    rebuilds = w.rebuild_count();
+    reorders = w.reorder_count();
+    if (net.size() == 0) {
+      k_break = k;
+      stretch_at_break = stretch;
+      break;
+    }
+    check_bookkeeping(w, net);
+    const Vec3 F_j = w.particles().force[w.index_of(1)];
+    const Vec3 F_i = w.particles().force[w.index_of(0)];
+    worst = std::max(worst, (F_j + law.k_n * stretch * n).norm() / (law.k_n * s_c));
+    REQUIRE((F_i + F_j).norm() <= 1e-15 * law.k_n * s_c);
+    REQUIRE(w.particles().force[w.index_of(2)].norm() == 0.0);
+  }
+  INFO("max |F - (-k_n stretch n)| / F_c = " << worst << "; rebuilds beyond reach "
+                                              << rebuilds_beyond << ", renumberings " << reorders_beyond);
+  CHECK(worst < 1e-9);
+  CHECK(w.grid().nx == 4);
+  CHECK(rebuilds_beyond >= 2);
+  CHECK(reorders_beyond >= 1);
+  REQUIRE(k_break > 0);
+  // the break happens in the first step whose stretch reaches s_c (one step = du)
+  const double overshoot = (stretch_at_break - s_c) / s_c;
+  INFO("break at step " << k_break << ", stretch / s_c - 1 = " << overshoot);
+  CHECK(overshoot >= -1e-9);
+  CHECK(overshoot < du / s_c + 1e-9);
+  REQUIRE(net.break_log().size() == 1);
+  const BondEndRecord& rec = net.break_log()[0];
+  CHECK(rec.cause == BondEnd::tensile);
+  CHECK(rec.sigma_ratio >= 1.0);
+  CHECK(rec.sigma_ratio < 1.0 + du / s_c + 1e-9);
+  CHECK(rec.tau_ratio < 1e-12);  // pure tension along z: no shear
+  CHECK(w.pair_state(w.index_of(0), w.index_of(1)) == PairState::dispersed);
+  check_bookkeeping(w, net);
+  // unbonded afterwards: no force, and the pair leaves the list at the next rebuild
+  const std::uint64_t rebuilds_at_break = w.rebuild_count();
+  for (int k = 0; k < 1100; ++k) {
+    w.step();
+    REQUIRE(w.particles().force[w.index_of(1)].norm() == 0.0);
+  }
+  CHECK(w.rebuild_count() > rebuilds_at_break);
+  CHECK(w.pair_list().entries() == 0);
+  CHECK(w.lost_pairs().empty());  // a dispersed pair beyond reach is simply not listed
+}
+
+TEST_CASE("engine: bonding or stiffening under a fixed time step above the new critical step is refused and an automatic step follows") {
+  // Bonds 20× stiffer than the series-1 rest values: their critical step is far below the
+  // contact's alone (k_n 1200 N/m).
+  BondLaw law = bond_test::series1_law();
+  law.k_n = 20000.0;
+  law.k_s = 8000.0;
+  const ContactParams c = bench_contact();
+  const Vec3 n = bond_test::oblique_normal();
+  const double dt_bond = bonded_pair_critical_step(law, c, r_i, r_j);
+  const std::vector<IdPair> pair{{0, 1}};
+
+  SECTION("fixed dt above the bonded critical step: create_bonds refuses, nothing changes") {
+    World w(quiet_config(1.5 * dt_bond), c, c);
+    add_pair(w, 0.0, n);
+    BondNetwork net(law);
+    w.add_extension(&net);
+    w.initialize();  // stable without bonds
+    const TimeStepInfo before = w.time_step();
+    REQUIRE(before.dt_crit_s > 1.5 * dt_bond);
+    std::string what;
+    try {
+      net.create_bonds(w, pair);
+    } catch (const SetupError& e) {
+      what = e.what();
+    }
+    INFO(what);
+    CHECK(what.find("bonding refused") != std::string::npos);
+    CHECK(what.find("above the critical step") != std::string::npos);
+    CHECK(net.size() == 0);
+    CHECK(w.pair_state(w.index_of(0), w.index_of(1)) == PairState::dispersed);
+    CHECK(w.particles().class_id[w.index_of(0)] == static_cast<std::uint8_t>(ParticleClass::dispersed));
+    CHECK(net.bond_count(w.index_of(0)) == 0);
+    CHECK(w.dt_s() == before.dt_s);
+    CHECK(w.time_step().dt_crit_s == before.dt_crit_s);
+    w.step();  // the world still runs, unbonded
+    CHECK(net.size() == 0);
+  }
+  SECTION("fixed dt below it: bonds accepted; stiffening past the limit refused with the law kept") {
+    World w(quiet_config(0.5 * dt_bond), c, c);
+    add_pair(w, 0.0, n);
+    BondNetwork net(law);
+    w.add_extension(&net);
+    w.initialize();
+    REQUIRE(net.create_bonds(w, pair).created == 1);
+    CHECK(w.time_step().dt_crit_s == Approx(dt_bond).epsilon(1e-12));
+    w.advance(10);
+    const BondState b = net.bonds()[0];
+    CHECK_THROWS_AS(net.set_bond_stiffness(w, 9.0 * law.k_n, 9.0 * law.k_s), SetupError);
+    CHECK(net.law().k_n == law.k_n);
+    CHECK(net.law().k_s == law.k_s);
+    CHECK(net.bonds()[0].F_n == b.F_n);
+    CHECK(w.dt_s() == 0.5 * dt_bond);
+    // twice as stiff: ω grows by √2, the critical step (with the same contact) is still above
+    BondLaw stiffer = law;
+    stiffer.k_n *= 2.0;
+    stiffer.k_s *= 2.0;
+    REQUIRE(bonded_pair_critical_step(stiffer, c, r_i, r_j) > 0.5 * dt_bond);
+    net.set_bond_stiffness(w, stiffer.k_n, stiffer.k_s);
+    CHECK(net.law().k_n == stiffer.k_n);
+    CHECK(w.time_step().dt_crit_s == Approx(bonded_pair_critical_step(stiffer, c, r_i, r_j)).epsilon(1e-12));
+  }
+  SECTION("automatic dt: it shrinks to safety x the bonded critical step, and again on stiffening") {
+    WorldConfig cfg = quiet_config(0.0);
+    cfg.dt_safety = 0.2;
+    World w(cfg, c, c);
+    add_pair(w, 0.0, n);
+    BondNetwork net(law);
+    w.add_extension(&net);
+    w.initialize();
+    const double dt_unbonded = w.dt_s();
+    REQUIRE(w.time_step().automatic);
+    REQUIRE(dt_unbonded > 0.2 * dt_bond);
+    REQUIRE(net.create_bonds(w, pair).created == 1);
+    CHECK(w.dt_s() == Approx(0.2 * dt_bond).epsilon(1e-12));
+    CHECK(w.time_step().limited_by.find("extension") != std::string::npos);
+    CHECK(net.time_step_ratio(w) == Approx(0.2).epsilon(1e-12));
+    BondLaw stiffer = law;
+    stiffer.k_n *= 4.0;
+    stiffer.k_s *= 4.0;
+    CHECK(net.critical_time_step_with(w, stiffer.k_n, stiffer.k_s) ==
+          Approx(bonded_pair_critical_step(stiffer, c, r_i, r_j)).epsilon(1e-12));
+    net.set_bond_stiffness(w, stiffer.k_n, stiffer.k_s);
+    CHECK(w.dt_s() == Approx(0.2 * bonded_pair_critical_step(stiffer, c, r_i, r_j)).epsilon(1e-12));
+    w.advance(10);
+    CHECK(net.size() == 1);
   }
 }
 
-namespace {
-// Emulates the engine's contact pass evaluating the bonds through BondPassPolicy: the pair loop
-// of dem/contact_pass.cpp with its kinematics formulas, over the bonded list entries.
-class ContactPassEmulation final : public StepExtension {
- public:
-  explicit ContactPassEmulation(BondNetwork& net) : net_(net) {}
-  void add_forces(World& w, ForceBuffers& buffers) override {
-    const BondPassPolicy policy = net_.contact_pass_policy(buffers.threads());
-    const PairList& l = w.pair_list();
-    const Particles& p = w.particles();
-    Vec3* F = buffers.force[0].data();
-    Vec3* T = buffers.torque[0].data();
-    for (std::uint32_t i = 0; i + 1 < l.offset.size(); ++i)
-      for (std::uint32_t e = l.offset[i]; e < l.offset[i + 1]; ++e) {
-        if (l.state[e] != PairState::bonded) continue;
-        const std::uint32_t j = l.j[e];
-        const Vec3 dx = p.x[j] - p.x[i];
-        const double dist = std::sqrt(dx.squaredNorm());
-        PairKinematics k;
-        k.i = i;
-        k.j = j;
-        k.distance = dist;
-        k.n = dx * (1.0 / dist);
-        k.overlap = p.radius[i] + p.radius[j] - dist;
-        k.arm_i = p.radius[i] - 0.5 * k.overlap;
-        k.arm_j = p.radius[j] - 0.5 * k.overlap;
-        k.omega_i = p.omega[i];
-        k.omega_j = p.omega[j];
-        k.v_rel = (p.v[j] - p.v[i]) - (k.arm_i * p.omega[i] + k.arm_j * p.omega[j]).cross(k.n);
-        k.dt = w.dt_s();
-        PairLoad load;
-        policy.apply(l.law_slot[e], k, 0, load);
-        F[j] += load.force_j;
-        F[i] -= load.force_j;
-        T[i] += load.torque_i;
-        T[j] += load.torque_j;
-      }
-  }
-
- private:
-  BondNetwork& net_;
-};
-}  // namespace
-
-TEST_CASE("engine: the contact-pass policy gives the bonds exactly what the bond pass gives them") {
+TEST_CASE("engine: bonds evaluated in the contact pass get exactly what the separate bond pass gives them") {
   BondLaw law = bond_test::series1_law();
   law.tau_c = 2.0;  // some bonds break in the first step: the queues are compared too
-  struct Run {
-    World w{engine_test::pile_config(1), bench_contact(), bench_contact()};
-    BondNetwork net;
-    ContactPassEmulation emulation{net};
-    explicit Run(const BondLaw& l) : net(l) {}
-  };
-  Run a(law), b(law);
-  for (Run* r : {&a, &b}) {
-    engine_test::add_lattice_block(r->w, 5, 5, 3, 1e-3, 5);
-    if (r == &b) r->w.add_extension(&r->emulation);  // before the network, as the contact pass
-    r->w.add_extension(&r->net);
-    r->w.initialize();
-    // bond every touching pair, half of them given in the other order: their bond frame is
-    // then the mirror of the pass's (i < j) frame
-    std::vector<IdPair> pairs;
-    bool flip = false;
-    for (const ContactInfo& c : r->w.contacts())
-      if (c.overlap > 0.0) pairs.push_back(flip ? IdPair{c.id_j, c.id_i} : IdPair{c.id_i, c.id_j}), flip = !flip;
-    REQUIRE(r->net.create_bonds(r->w, pairs).created == pairs.size());
+  for (const int threads : {1, 2}) {
+    struct Run {
+      World w;
+      BondNetwork net;
+      Run(const BondLaw& l, int t) : w(engine_test::pile_config(t), bench_contact(), bench_contact()), net(l) {}
+    };
+    Run a(law, threads), b(law, threads);
+    a.net.set_evaluated_in_contact_pass(false);  // a: the separate pass in add_forces
+    REQUIRE(b.net.evaluated_in_contact_pass());  // b: the default, inside the contact pass
+    for (Run* r : {&a, &b}) {
+      engine_test::add_lattice_block(r->w, 5, 5, 3, 1e-3, 5);
+      r->w.add_extension(&r->net);
+      r->w.initialize();
+      // bond every touching pair, half of them given in the other order: their bond frame is
+      // then the mirror of the pass's (owner first) frame
+      std::vector<IdPair> pairs;
+      bool flip = false;
+      for (const ContactInfo& ci : r->w.contacts())
+        if (ci.overlap > 0.0) pairs.push_back(flip ? IdPair{ci.id_j, ci.id_i} : IdPair{ci.id_i, ci.id_j}), flip = !flip;
+      REQUIRE(r->net.create_bonds(r->w, pairs).created == pairs.size());
+    }
+    std::size_t mirrored = 0;
+    for (const BondState& s : b.net.bonds()) mirrored += s.i > s.j;
+    REQUIRE(mirrored > 20);
+    a.w.step();
+    b.w.step();
+    // the bonds' new state depends only on this step's kinematics: bit-identical
+    REQUIRE(a.net.size() == b.net.size());
+    for (std::size_t s = 0; s < a.net.size(); ++s) {
+      const BondState &x = a.net.bonds()[s], &y = b.net.bonds()[s];
+      REQUIRE(x.i == y.i);
+      REQUIRE(x.F_n == y.F_n);
+      REQUIRE(x.F_s == y.F_s);
+      REQUIRE(x.M_n == y.M_n);
+      REQUIRE(x.M_s == y.M_s);
+      REQUIRE(x.normal == y.normal);
+    }
+    CHECK(a.net.break_log() == b.net.break_log());
+    CHECK(!a.net.break_log().empty());
+    // particle loads: the same sums in another order
+    double worst = 0.0, scale = 0.0;
+    for (std::size_t i = 0; i < a.w.particles().size(); ++i) {
+      worst = std::max(worst, (a.w.particles().force[i] - b.w.particles().force[i]).norm());
+      scale = std::max(scale, a.w.particles().force[i].norm());
+    }
+    INFO(threads << " threads: worst force difference / max force = " << worst / scale);
+    CHECK(worst <= 1e-13 * scale);
+    // and the two keep agreeing to rounding through rebuilds, renumberings and breaks
+    a.w.advance(300);
+    b.w.advance(300);
+    CHECK(a.net.size() == b.net.size());
+    CHECK(a.net.break_log().size() == b.net.break_log().size());
+    double dx = 0.0;
+    for (std::size_t i = 0; i < a.w.particles().size(); ++i)
+      dx = std::max(dx, (a.w.particles().x[i] - b.w.particles().x[i]).norm());
+    INFO("max position difference after 300 steps " << dx << " m");
+    CHECK(dx < 1e-12);
+    check_bookkeeping(b.w, b.net);
   }
-  b.net.set_evaluated_in_contact_pass(true);
-  std::size_t mirrored = 0;
-  for (const BondState& s : b.net.bonds()) mirrored += s.i > s.j;
-  REQUIRE(mirrored > 20);
-  a.w.step();
-  b.w.step();
-  // the bonds' new state depends only on this step's kinematics: bit-identical
-  REQUIRE(a.net.size() == b.net.size());
-  for (std::size_t s = 0; s < a.net.size(); ++s) {
-    const BondState &x = a.net.bonds()[s], &y = b.net.bonds()[s];
-    REQUIRE(x.i == y.i);
-    REQUIRE(x.F_n == y.F_n);
-    REQUIRE(x.F_s == y.F_s);
-    REQUIRE(x.M_n == y.M_n);
-    REQUIRE(x.M_s == y.M_s);
-    REQUIRE(x.normal == y.normal);
-  }
-  CHECK(a.net.break_log() == b.net.break_log());
-  CHECK(!a.net.break_log().empty());
-  // particle loads: the same sums in another order
-  double worst = 0.0, scale = 0.0;
-  for (std::size_t i = 0; i < a.w.particles().size(); ++i) {
-    worst = std::max(worst, (a.w.particles().force[i] - b.w.particles().force[i]).norm());
-    scale = std::max(scale, a.w.particles().force[i].norm());
-  }
-  CHECK(worst <= 1e-13 * scale);
 }

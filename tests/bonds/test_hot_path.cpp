@@ -144,3 +144,33 @@ TEST_CASE("engine: the bond pass and the clump hooks allocate nothing once runni
   CHECK(during == 0);
   CHECK(net.size() > 100);
 }
+
+TEST_CASE("engine: steps with the bonds evaluated in the contact pass allocate nothing between rebuilds") {
+  BondLaw law = bond_test::series1_law();
+  law.sigma_c = law.tau_c = std::numeric_limits<double>::infinity();
+  World w(engine_test::pile_config(1), engine_test::bench_contact(), engine_test::bench_contact());
+  engine_test::add_lattice_block(w, 5, 5, 3, 1e-3, 2);
+  BondNetwork net(law);
+  ClumpSystem clumps;
+  w.add_extension(&net);
+  w.add_extension(&clumps);
+  w.initialize();
+  REQUIRE(net.evaluated_in_contact_pass());
+  REQUIRE(bond_all_touching_pairs(w, net) > 100);
+  const std::vector<std::uint32_t> a{0, 1, 2};
+  clumps.merge(w, a);
+  w.advance(20);
+  int quiet_steps = 0;
+  long during = 0;
+  for (int k = 0; k < 200; ++k) {
+    const std::uint64_t rebuilds = w.rebuild_count();
+    const long before = allocations.load();
+    w.step();
+    if (w.rebuild_count() != rebuilds) continue;  // a rebuild may size its lists
+    during += allocations.load() - before;
+    ++quiet_steps;
+  }
+  CHECK(quiet_steps > 100);
+  CHECK(during == 0);
+  CHECK(net.size() > 100);
+}
