@@ -448,8 +448,10 @@ void BondNetwork::add_forces(World& world, ForceBuffers& buffers) {
   last_step_ = world.step_count();
   if (evaluated_this_step_) {  // the contact pass did it all
     evaluated_this_step_ = false;
+    wrote_force_buffers_ = false;
     return;
   }
+  wrote_force_buffers_ = true;
   bookkeeping(world);
   queue_.resize(static_cast<std::size_t>(buffers.threads()));
   separate_bond_pass(world, buffers, dt);

@@ -231,6 +231,8 @@ class BondNetwork final : public StepExtension {
   // ---- StepExtension ----
   void on_reorder(std::span<const std::uint32_t> old_index) override;
   void add_forces(World& world, ForceBuffers& buffers) override;
+  // false when the contact pass evaluated the bonds (only the separate pass writes buffers)
+  bool wrote_force_buffers() const override { return wrote_force_buffers_; }
   void end_of_step(World& world) override;
 
  private:
@@ -255,6 +257,7 @@ class BondNetwork final : public StepExtension {
   std::uint64_t seen_rebuild_ = 0;  // World::rebuild_count() already handled
   bool evaluated_in_contact_pass_ = true;
   bool evaluated_this_step_ = false;  // begin_contact_pass ran since the last add_forces
+  bool wrote_force_buffers_ = true;   // the last add_forces ran the separate bond pass
 };
 
 // For `thixodem bench dem --bonded` and tests: bonds every pair that touches now (overlap > 0,

@@ -60,6 +60,7 @@ class ClumpSystem final : public StepExtension {
   void on_reorder(std::span<const std::uint32_t> old_index) override;
   void after_drift(World& world) override;
   void after_kick(World& world) override;
+  bool wrote_force_buffers() const override { return false; }  // no add_forces
 
  private:
   void mark_members(World& world);

@@ -49,6 +49,10 @@ class StepExtension {
   virtual void on_reorder(std::span<const std::uint32_t> /*old_index*/) {}
   virtual void after_drift(World& /*world*/) {}
   virtual void add_forces(World& /*world*/, ForceBuffers& /*buffers*/) {}
+  // Whether the last add_forces wrote into the thread buffers. The reduction then sums every
+  // buffer for every particle; when no extension did, it reads only each particle's own
+  // range's buffer (the contact pass leaves all loads there). Say false only when true.
+  virtual bool wrote_force_buffers() const { return true; }
   virtual void after_kick(World& /*world*/) {}
   virtual void end_of_step(World& /*world*/) {}
 };

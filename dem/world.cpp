@@ -496,8 +496,10 @@ void World::reduce_sweep() {
   const double dt = dt_.dt_s;
   const double h = 0.5 * dt;
   // The contact pass leaves each particle's loads in its own range's buffer (pull_ghost_loads);
-  // extensions may write any buffer, so with extensions every buffer is summed.
-  const int nb = extensions_.empty() ? 0 : threads_;
+  // an extension's add_forces may write any buffer: then every buffer is summed.
+  bool others = false;
+  for (const StepExtension* e : extensions_) others = others || e->wrote_force_buffers();
+  const int nb = others ? threads_ : 0;
   const Vec3 gvec = config_.gravity;
   Vec3* bf[64];
   Vec3* bt[64];
