@@ -119,6 +119,12 @@ for scene in $scenes; do
       if [[ -n "$lig_bin" ]]; then read -r p z q < <(run_peer "$lig_bin" liggghts.in "$scene" "$w"); lig+=("$p"); zg="$z"; tg="$q"; fi
     done
     o="$(median "${ours[@]}")"; l="$(median "${lam[@]:-nan}")"; g="$(median "${lig[@]:-nan}")"
+    # with repeats: the median of the per-round ratios too (a slow spell of the machine that
+    # lasts a round then hits ours and the peer's run of that round alike)
+    if ((repeats > 1)) && [[ -n "$lmp_bin" ]]; then
+      rl=(); for ((r = 0; r < repeats; r++)); do rl+=("$("$py" -c 'import sys; print(float(sys.argv[1])/float(sys.argv[2]))' "${ours[$r]}" "${lam[$r]}")"); done
+      echo "  $scene/$w: per-round x LAMMPS ${rl[*]} -> median $(median "${rl[@]}")" >&2
+    fi
     "$py" -c '
 import sys
 sc, w, o, l, g, zo, zl, zg, to, tl, tg = sys.argv[1:]
