@@ -1,7 +1,7 @@
 // The contact pass: every listed particle pair and particle–wall candidate, once per step.
 // The hot loop of the engine. No allocation, no virtual call, no shared writes: thread t walks
 // the particle range pass_begin_[t] .. pass_begin_[t+1] (ranges balanced by list entries at
-// each rebuild) and scatters into force buffer t and wall accumulators t; World::reduce_and_kick
+// each rebuild) and scatters into force buffer t and wall accumulators t; World::reduce_sweep
 // adds the buffers in buffer order. A half list visits each pair once.
 #include <omp.h>
 

@@ -15,19 +15,6 @@ namespace {
 
 using dem::Vec3;
 
-template <class T>
-const H5::PredType& h5_type();
-template <>
-const H5::PredType& h5_type<double>() { return H5::PredType::NATIVE_DOUBLE; }
-template <>
-const H5::PredType& h5_type<std::uint8_t>() { return H5::PredType::NATIVE_UINT8; }
-template <>
-const H5::PredType& h5_type<std::uint32_t>() { return H5::PredType::NATIVE_UINT32; }
-template <>
-const H5::PredType& h5_type<std::uint64_t>() { return H5::PredType::NATIVE_UINT64; }
-template <>
-const H5::PredType& h5_type<std::int32_t>() { return H5::PredType::NATIVE_INT32; }
-
 // rows × cols (cols = 0: one-dimensional). Large datasets chunked + deflated (lossless), as
 // io/hdf5_writer.cpp does for doubles.
 template <class T>

@@ -18,17 +18,6 @@ using dem::Vec3;
 
 constexpr const char* kFormat = "thixodem DEM checkpoint";
 
-template <class T>
-const H5::PredType& h5_type();
-template <>
-const H5::PredType& h5_type<double>() { return H5::PredType::NATIVE_DOUBLE; }
-template <>
-const H5::PredType& h5_type<std::uint8_t>() { return H5::PredType::NATIVE_UINT8; }
-template <>
-const H5::PredType& h5_type<std::uint32_t>() { return H5::PredType::NATIVE_UINT32; }
-template <>
-const H5::PredType& h5_type<std::int32_t>() { return H5::PredType::NATIVE_INT32; }
-
 // rows × cols (cols = 1: a 1-D dataset), contiguous and uncompressed: a checkpoint is written
 // often and read once, and deflating it cost more than the stepping it protects (settle.toml:
 // ~0.3 s per checkpoint deflated against ~0.03 s raw).
@@ -597,15 +586,22 @@ DemCheckpointRunResult run_dem_with_checkpoints(dem::World& world, DemOutput& ou
       std::max<std::uint64_t>(1, plan.snapshot_every == 0 ? std::max<std::uint64_t>(1, end) : plan.snapshot_every);
   const std::uint64_t ck_every = ck.every_steps;
   const std::uint64_t never = static_cast<std::uint64_t>(-1);
+  // without a checkpoint file (run_dem) nothing is written and no history is kept
+  const bool checkpoints = !ck.file.empty();
   DemRunHistory& history = ck.history;
-  if (history.rows.names.empty())
+  if (checkpoints && history.rows.names.empty())
     for (const auto& name : dem_timeseries_columns(world)) history.rows.add_column(name, {});
   auto keep_last_row = [&] {
+    if (!checkpoints) return;
     const Table& t = out.timeseries();
     for (std::size_t c = 0; c < t.columns.size(); ++c) history.rows.columns[c].push_back(t.columns[c].back());
   };
   auto last_checkpoint_wall = clock::now();
+  auto keep_snapshot = [&] {
+    if (checkpoints) history.snapshots.push_back(capture_snapshot_state(world));
+  };
   auto checkpoint = [&] {
+    if (!checkpoints) return;
     write_dem_checkpoint(ck.file, world, ck.meta, history, ck.bonds, ck.clumps);
     last_checkpoint_wall = clock::now();
     ++result.checkpoints_written;
@@ -618,7 +614,7 @@ DemCheckpointRunResult run_dem_with_checkpoints(dem::World& world, DemOutput& ou
     out.record(world);
     if (start % rec_every == 0) keep_last_row();
     out.snapshot(world);
-    if (start % snap_every == 0) history.snapshots.push_back(capture_snapshot_state(world));
+    if (start % snap_every == 0) keep_snapshot();
   }
   // a resumed history holds the row / snapshot of the checkpoint's step when it is periodic
   const std::uint64_t last_rec_init = !ck.resumed || start % rec_every == 0 ? start : never;
@@ -654,7 +650,7 @@ DemCheckpointRunResult run_dem_with_checkpoints(dem::World& world, DemOutput& ou
       }
       if (done >= next_snap) {
         out.snapshot(world);
-        history.snapshots.push_back(capture_snapshot_state(world));
+        keep_snapshot();
         last_snap = done;
         next_snap += snap_every;
       }
@@ -707,6 +703,12 @@ DemCheckpointRunResult run_dem_with_checkpoints(dem::World& world, DemOutput& ou
   res.steps_done = world.step_count() - start;
   res.wall_s = stepping_s;
   return result;
+}
+
+DemRunResult run_dem(dem::World& world, DemOutput& out, const DemRunPlan& plan,
+                     const DemRunCallbacks& cb) {
+  DemCheckpointPlan none;  // no file: no checkpoint, no history
+  return run_dem_with_checkpoints(world, out, plan, none, cb).run;
 }
 
 }  // namespace thixodem::io

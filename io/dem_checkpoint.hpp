@@ -102,7 +102,7 @@ void resume_dem_output(dem::World& world, DemOutput& output, const DemCheckpoint
 // ---- the run loop with checkpoints (used by `thixodem dem`) --------------------------------
 
 struct DemCheckpointPlan {
-  std::filesystem::path file;   // DIR/checkpoint.h5
+  std::filesystem::path file;   // DIR/checkpoint.h5; empty: no checkpoints, no history (run_dem)
   std::uint64_t every_steps = 0;  // periodic checkpoints at multiples of this step (0 = none)
   // A periodic checkpoint is skipped when less wall time than this has passed since the last
   // one (or the start): the default interval (5 % of the run) of `thixodem dem` uses 60 s, so

@@ -175,6 +175,7 @@ struct DemRunResult {
 // Records the current state (row + snapshot), runs plan.steps steps writing rows and snapshots
 // on schedule, records the final state, and finishes the output (finish_faulted on a NaN/Inf
 // fault: the loop stops at once and reports it in the result instead of throwing).
+// It is run_dem_with_checkpoints (io/dem_checkpoint.hpp) without checkpoints: one time loop.
 DemRunResult run_dem(dem::World& world, DemOutput& output, const DemRunPlan& plan,
                      const DemRunCallbacks& callbacks = {});
 

@@ -4,12 +4,27 @@
 // git hash as root attributes (see write_provenance).
 #include <H5Cpp.h>
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
 #include "io/table.hpp"
 
 namespace thixodem::io {
+
+// The HDF5 memory type of a C++ element type (the array readers and writers of io/ use it).
+template <class T>
+const H5::PredType& h5_type();
+template <>
+inline const H5::PredType& h5_type<double>() { return H5::PredType::NATIVE_DOUBLE; }
+template <>
+inline const H5::PredType& h5_type<std::uint8_t>() { return H5::PredType::NATIVE_UINT8; }
+template <>
+inline const H5::PredType& h5_type<std::uint32_t>() { return H5::PredType::NATIVE_UINT32; }
+template <>
+inline const H5::PredType& h5_type<std::uint64_t>() { return H5::PredType::NATIVE_UINT64; }
+template <>
+inline const H5::PredType& h5_type<std::int32_t>() { return H5::PredType::NATIVE_INT32; }
 
 void write_dataset(H5::Group& group, const std::string& name, const std::vector<double>& values);
 void write_dataset(H5::Group& group, const std::string& name, const std::vector<int>& values);
