@@ -24,6 +24,7 @@
 // particle_steps_per_cpu_s (process CPU time of the loop, less sensitive to other processes on
 // a shared machine), phase_*_s (World::phase_times over the loop).
 #include <CLI/CLI.hpp>
+#include <omp.h>
 #include <sys/resource.h>
 
 #include <algorithm>
@@ -41,6 +42,7 @@
 
 #include "app/commands.hpp"
 #include "dem/standard_scenes.hpp"
+#include "dem/thread_affinity.hpp"
 #include "dem/world.hpp"
 #include "io/atomic_file.hpp"
 #include "io/input_error.hpp"
@@ -62,6 +64,7 @@ struct BenchArgs {
   long long settle_steps = 5000;
   double bond_k_n = 1000.0;  // N/m
   double bond_k_s = 400.0;   // N/m
+  std::string pin_threads = "auto";
 };
 
 double process_cpu_s() {
@@ -116,6 +119,8 @@ int run_bench(const BenchArgs& a) {
   const auto t_setup = clock_type::now();
   dem::World w(dem::standard_config(s, a.threads), s.contact, s.contact);
   dem::populate_standard_world(w, s);
+  const dem::PinningReport pinning = dem::pin_openmp_threads(
+      a.threads > 0 ? a.threads : omp_get_max_threads(), dem::parse_thread_pinning(a.pin_threads));
   const double inf = std::numeric_limits<double>::infinity();
   std::unique_ptr<dem::BondNetwork> net;
   if (a.bonded) {
@@ -181,6 +186,8 @@ int run_bench(const BenchArgs& a) {
     j["particles"] = w.particles().size();
     j["steps"] = steps;
     j["threads"] = w.threads();
+    j["threads_pinned"] = pinning.pinned;
+    j["pinning"] = pinning.detail;
     j["wall_s"] = wall_s;
     j["particle_steps_per_s"] = pps;
     j["cpu_s"] = cpu_s;
@@ -229,6 +236,7 @@ int run_bench(const BenchArgs& a) {
   std::printf("DEM benchmark, scene %s%s: %zu particles, %d threads, dt = %g s (dt/dt_crit = %.3g)\n",
               a.scene.c_str(), a.bonded ? " (bonded)" : "", w.particles().size(), w.threads(),
               w.dt_s(), w.time_step().ratio);
+  std::printf("%s\n", pinning.detail.c_str());
   if (a.bonded)
     std::printf("settled %lld steps in %.2f s, then bonded %zu touching pairs (k_n %g, k_s %g N/m; "
                 "dt %g s, dt_crit with bonds %g s, ratio %.3g)\n",
@@ -262,6 +270,10 @@ void add_bench_dem_command(CLI::App& bench, int& exit_code) {
              "dt 1e-4 s): particle-steps/s of the stepping loop");
   cmd->add_option("--threads", args->threads, "OpenMP threads (default 1; 0 = all cores)")
       ->check(CLI::Range(0, 64));
+  cmd->add_option("--pin-threads", args->pin_threads,
+                  "bind OpenMP thread t to the t-th usable CPU: auto (default: when the threads fill "
+                  "the usable CPUs), on, off; OMP_PROC_BIND / OMP_PLACES, when set, win")
+      ->check(CLI::IsMember({"auto", "on", "off"}));
   cmd->add_option("--steps", args->steps, "time steps to time (default 20000 = 2 s of settling)")
       ->check(CLI::Range(1LL, 100000000LL));
   cmd->add_flag("--json", args->json,

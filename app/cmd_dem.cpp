@@ -31,6 +31,7 @@
 #include <string>
 
 #include "app/commands.hpp"
+#include "dem/thread_affinity.hpp"
 #include "dem/world.hpp"
 #include "dem/world_checkpoint.hpp"
 #include "io/dem_checkpoint.hpp"
@@ -95,6 +96,7 @@ struct DemArgs {
   std::optional<long long> steps;
   std::optional<double> checkpoint_interval_s;
   std::string restart;
+  std::string pin_threads = "auto";
   bool quiet = false;
 };
 
@@ -118,6 +120,8 @@ int run_dem_command(const DemArgs& a) {
     throw io::InputError("--checkpoint-interval-s", std::nullopt, "checkpoint-interval-s",
                          "expected a simulated time >= 0 (s; 0 = only at the end)");
   const auto world = io::build_dem_world(scene, a.threads);  // SetupError -> InputError (exit 2)
+  const dem::PinningReport pinning =
+      dem::pin_openmp_threads(world->threads(), dem::parse_thread_pinning(a.pin_threads));
 
   // a restart: the checkpoint must be readable and belong to this scene and world before
   // anything is written (InputError -> exit 2)
@@ -162,6 +166,7 @@ int run_dem_command(const DemArgs& a) {
     std::printf("scene %s (%s): %zu particles, %zu wall sets, %d threads\n", scene.name.c_str(),
                 scene.source_name.c_str(), world->particles().size(), world->wall_set_count(),
                 world->threads());
+    std::printf("%s\n", pinning.detail.c_str());
     std::printf("dt = %s s (%s), dt_crit = %s s, dt/dt_crit = %s; limited by the %s\n",
                 g(ts.dt_s).c_str(), ts.automatic ? "automatic" : "given", g(ts.dt_crit_s).c_str(),
                 g(ts.ratio, 3).c_str(), ts.limited_by.c_str());
@@ -293,6 +298,10 @@ void add_dem_command(CLI::App& root, int& exit_code) {
   cmd->add_option("--threads", args->threads,
                   "OpenMP threads for the engine (0 = all cores); overrides the scene's `threads`")
       ->check(CLI::Range(0, 64));
+  cmd->add_option("--pin-threads", args->pin_threads,
+                  "bind OpenMP thread t to the t-th usable CPU: auto (default: when the threads fill "
+                  "the usable CPUs), on, off; OMP_PROC_BIND / OMP_PLACES, when set, win")
+      ->check(CLI::IsMember({"auto", "on", "off"}));
   cmd->add_option("--steps", args->steps,
                   "run this many time steps instead of the scene's steps / duration_s (with "
                   "--restart: this many more steps)")

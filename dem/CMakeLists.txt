@@ -16,6 +16,7 @@ add_library(thixodem_dem STATIC
   parallel_bond.cpp        # issue 4: parallel bond law (docs/BONDS_CLUMPS.md)
   clump_body.cpp           # issue 4: rigid clump body (inertia, quaternion, NO_SQUISH)
   bond_network.cpp         # issue 4: the bonds as a StepExtension (break queue, fallback)
+  thread_affinity.cpp      # binding OpenMP threads to CPUs (called by the program, not the engine)
   clump_system.cpp         # issue 4: the clumps as a StepExtension (merge, member motion)
 )
 target_include_directories(thixodem_dem PUBLIC ${PROJECT_SOURCE_DIR})

@@ -19,6 +19,20 @@ std::string vec(const Vec3& v) { return format_vector(v); }
 bool finite(const Vec3& v) { return std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z()); }
 
 // Adds the wall-clock time of a scope to one PhaseTimes entry.
+// The sweeps that move particles write x, v and ω of every particle of a range; the lines of
+// the range's first particles were read by the neighbouring range's contact pass (their
+// contact partners), so each such store first waits for the other core to give the line up.
+// Asking for the lines in write mode some particles ahead (PREFETCHW) overlaps those waits: the
+// sweep of the range with the shared lines took 0.066 → 0.031–0.048 s per 1000 steps of the
+// standard scene on two threads, and the one-thread sweep 5 % less (docs/DEM.md §8).
+constexpr std::int64_t kPrefetchAhead = 24;  // particles: 9 cache lines of each Vec3 array
+inline void prefetch_for_write(Vec3* x, Vec3* v, Vec3* w, std::int64_t k, std::int64_t end) {
+  const std::int64_t a = std::min(k + kPrefetchAhead, end - 1);
+  __builtin_prefetch(x + a, 1, 3);
+  __builtin_prefetch(v + a, 1, 3);
+  __builtin_prefetch(w + a, 1, 3);
+}
+
 class PhaseClock {
  public:
   explicit PhaseClock(double& into) : into_(into), t0_(omp_get_wtime()) {}
@@ -470,13 +484,16 @@ void World::first_half_and_drift() {
     // the contact pass's particle ranges: each particle's state and loads stay in the cache
     // of the core that computes its contacts (a line fetched from the other core costs ≈ 250 ns
     // on the benchmark machine, docs/DEM.md §8)
-    for (int r = omp_get_thread_num(); r < threads_; r += omp_get_num_threads())
-      for (std::int64_t k = range_begin(r); k < range_begin(r + 1); ++k) {
-      if (clump[k] < 0) {
-        kick(v[k], w[k], f[k], t[k], im[k], ii[k], h);
-        drift(x[k], v[k], dt);
+    for (int r = omp_get_thread_num(); r < threads_; r += omp_get_num_threads()) {
+      const std::int64_t k_end = range_begin(r + 1);
+      for (std::int64_t k = range_begin(r); k < k_end; ++k) {
+        prefetch_for_write(x, v, w, k, k_end);
+        if (clump[k] < 0) {
+          kick(v[k], w[k], f[k], t[k], im[k], ii[k], h);
+          drift(x[k], v[k], dt);
+        }
+        md2 = std::max(md2, (x[k] - xb[k]).squaredNorm());
       }
-      md2 = std::max(md2, (x[k] - xb[k]).squaredNorm());
     }
     thread_[static_cast<std::size_t>(omp_get_thread_num())].max_disp2 = md2;
   }
@@ -525,8 +542,10 @@ void World::reduce_sweep() {
     // the contact pass's particle ranges: each particle's state and loads stay in the cache
     // of the core that computes its contacts (a line fetched from the other core costs ≈ 250 ns
     // on the benchmark machine, docs/DEM.md §5)
-    for (int r = omp_get_thread_num(); r < threads_; r += omp_get_num_threads())
-      for (std::int64_t k = range_begin(r); k < range_begin(r + 1); ++k) {
+    for (int r = omp_get_thread_num(); r < threads_; r += omp_get_num_threads()) {
+      const std::int64_t k_end = range_begin(r + 1);
+      for (std::int64_t k = range_begin(r); k < k_end; ++k) {
+        prefetch_for_write(x, v, w, k, k_end);
         Vec3 f = m[k] * gvec + bf[r][k];
         Vec3 t = bt[r][k];
         bf[r][k].setZero();
@@ -563,6 +582,7 @@ void World::reduce_sweep() {
           md2 = std::max(md2, (x[k] - xb[k]).squaredNorm());
         }
       }
+    }
     ThreadScratch& ts = thread_[static_cast<std::size_t>(omp_get_thread_num())];
     if constexpr (sweep == ReduceSweep::kick_and_drift) ts.max_disp2 = md2;
     if (bad) {

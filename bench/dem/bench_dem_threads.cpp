@@ -5,8 +5,10 @@
 // The ratio of the per-block minima over --rounds repetitions of the whole sequence is the
 // speed-up of a quiet machine; the ratio of the sums is that of this run.
 //
-//   bench_dem_threads [--threads N] [--steps S] [--block B] [--rounds R] [--rotor]
+//   bench_dem_threads [--threads N] [--steps S] [--block B] [--rounds R] [--rotor] [--pin auto|on|off]
 //
+// The N threads are bound to CPUs as `thixodem bench dem --pin-threads` does (default auto:
+// when N fills the usable CPUs); the one-thread world then runs on thread 0's CPU.
 // Prints one table row per block (steps, 1-thread s, N-thread s, ratio) and the totals of the
 // fall (the first 4000 steps) and of the settled bed.
 #include <algorithm>
@@ -19,6 +21,7 @@
 #include <vector>
 
 #include "dem/standard_scenes.hpp"
+#include "dem/thread_affinity.hpp"
 
 using namespace thixodem::dem;
 
@@ -26,6 +29,7 @@ int main(int argc, char** argv) {
   int threads = 2, rounds = 1;
   long long steps = 20000, block = 1000;
   StandardScene s;
+  ThreadPinning pin = ThreadPinning::automatic;
   for (int a = 1; a < argc; ++a) {
     const std::string arg = argv[a];
     const char* v = a + 1 < argc ? argv[a + 1] : nullptr;
@@ -34,7 +38,7 @@ int main(int argc, char** argv) {
       continue;
     }
     if (!v) {
-      std::fprintf(stderr, "usage: bench_dem_threads [--threads N] [--steps S] [--block B] [--rounds R] [--rotor]\n");
+      std::fprintf(stderr, "usage: bench_dem_threads [--threads N] [--steps S] [--block B] [--rounds R] [--rotor] [--pin auto|on|off]\n");
       return 2;
     }
     ++a;
@@ -42,11 +46,13 @@ int main(int argc, char** argv) {
     else if (arg == "--steps") steps = std::atoll(v);
     else if (arg == "--block") block = std::atoll(v);
     else if (arg == "--rounds") rounds = std::atoi(v);
+    else if (arg == "--pin") pin = parse_thread_pinning(v);
     else {
       std::fprintf(stderr, "unknown option %s\n", arg.c_str());
       return 2;
     }
   }
+  std::printf("%s\n", pin_openmp_threads(threads, pin).detail.c_str());
   const auto n_blocks = static_cast<std::size_t>((steps + block - 1) / block);
   std::vector<double> best1(n_blocks, std::numeric_limits<double>::infinity()), bestN = best1;
   std::vector<double> sum1(n_blocks, 0.0), sumN(n_blocks, 0.0);
