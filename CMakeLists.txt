@@ -23,6 +23,24 @@ if(HDF5_IS_PARALLEL)
   message(FATAL_ERROR "thixodem needs the serial HDF5 (libhdf5-dev); parallel HDF5 was found")
 endif()
 
+# ---- instruction set: the build host's, as GROMACS does by default (GMX_SIMD=AUTO) ----
+# The engine is built where it runs (README: one command builds and runs), so it may use the
+# host's vector units and fused multiply-add: +10-14 % DEM throughput on the benchmark machine
+# (bench/RESULTS.md). Results stay bit-identical run to run for a given binary and thread count;
+# between a native and a generic build they differ by rounding (FMA). -DTHIXODEM_NATIVE=OFF for a
+# binary that must run on other x86-64 machines.
+option(THIXODEM_NATIVE "compile for the build host's CPU (-march=native)" ON)
+if(THIXODEM_NATIVE)
+  include(CheckCXXCompilerFlag)
+  check_cxx_compiler_flag(-march=native THIXODEM_HAS_MARCH_NATIVE)
+  if(THIXODEM_HAS_MARCH_NATIVE)
+    add_compile_options(-march=native)
+    add_compile_definitions(THIXODEM_MARCH_NATIVE=1)
+  else()
+    message(STATUS "thixodem: the compiler does not take -march=native; generic build")
+  endif()
+endif()
+
 # ---- warnings: on and clean, applied to our own targets only ----
 add_library(thixodem_warnings INTERFACE)
 target_compile_options(thixodem_warnings INTERFACE

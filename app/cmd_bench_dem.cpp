@@ -228,6 +228,11 @@ int run_bench(const BenchArgs& a) {
       j["bond_k_s_N_per_m"] = net->law().k_s;
       j["dt_scene_s"] = dt_scene_s;
     }
+#ifdef THIXODEM_MARCH_NATIVE
+    j["build_cpu"] = "native";
+#else
+    j["build_cpu"] = "generic x86-64";
+#endif
     j["version"] = thixodem::version;
     j["git_hash"] = thixodem::git_hash;
     std::cout << j.dump() << "\n";

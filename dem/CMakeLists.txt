@@ -21,7 +21,8 @@ add_library(thixodem_dem STATIC
 )
 target_include_directories(thixodem_dem PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(thixodem_dem PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX PRIVATE thixodem_warnings)
-# The hot loop (contact pass, integrator) is plain -O3 (no -march: CI machines differ). Eigen's
+# The hot loop (contact pass, integrator) is -O3, for the build host's CPU unless
+# THIXODEM_NATIVE=OFF (top-level CMakeLists.txt). Eigen's
 # debug assertions off in every build type: they would sit inside the per-contact loop.
 # -fno-math-errno: std::sqrt becomes one instruction (no errno path); nothing here reads errno.
 target_compile_options(thixodem_dem PRIVATE $<$<NOT:$<CONFIG:Debug>>:-O3> -fno-math-errno)

@@ -13,6 +13,9 @@ add_executable(test_bonds
 target_link_libraries(test_bonds PRIVATE thixodem_io thixodem_dem
                       Catch2::Catch2WithMain thixodem_warnings)
 catch_discover_tests(test_bonds TEST_PREFIX "bonds: ")
+# Eigen's 12x12 eigen-solver, built for AVX-512 (THIXODEM_NATIVE), trips GCC 12's false
+# -Wmaybe-uninitialized / -Wuninitialized on _mm256_undefined_pd (GCC PR 105593, fixed in GCC 13).
+set_source_files_properties(test_bond_dynamics.cpp PROPERTIES COMPILE_OPTIONS "-Wno-maybe-uninitialized;-Wno-uninitialized")
 
 # Micro-benchmark of the per-step bond law (not a test; build with --target bench_bond_step).
 add_executable(bench_bond_step EXCLUDE_FROM_ALL bench_bond_step.cpp)

@@ -204,7 +204,7 @@ TEST_CASE("clump member kinematics: rigid distances, v = v_com + omega x d, spin
       CHECK((after[k].x - after[l].x).norm() == Approx(d0).epsilon(1e-13));
     }
     CHECK((after[k].v - (b.v_com + omega.cross(after[k].x - b.x_com))).norm() < 1e-15);
-    CHECK((after[k].omega - omega).norm() == 0.0);
+    CHECK((after[k].omega - omega).norm() <= 1e-15 * omega.norm());  // to rounding (FMA builds)
   }
   // ω = I⁻¹ L in the world frame
   CHECK((clump_inertia_world(b) * omega - b.L).norm() < 1e-12 * b.L.norm());

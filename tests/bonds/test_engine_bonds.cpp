@@ -626,7 +626,7 @@ TEST_CASE("engine: bonding or stiffening under a fixed time step above the new c
   }
 }
 
-TEST_CASE("engine: bonds evaluated in the contact pass get exactly what the separate bond pass gives them") {
+TEST_CASE("engine: bonds evaluated in the contact pass get what the separate bond pass gives them to rounding") {
   BondLaw law = bond_test::series1_law();
   law.tau_c = 2.0;  // some bonds break in the first step: the queues are compared too
   for (const int threads : {1, 2}) {
@@ -655,19 +655,47 @@ TEST_CASE("engine: bonds evaluated in the contact pass get exactly what the sepa
     REQUIRE(mirrored > 20);
     a.w.step();
     b.w.step();
-    // the bonds' new state depends only on this step's kinematics: bit-identical
+    // the bonds' new state depends only on this step's kinematics: the same to rounding. Not
+    // bit for bit: the two paths compute the pair geometry with different expressions, and a
+    // build with fused multiply-adds (THIXODEM_NATIVE) contracts each differently.
     REQUIRE(a.net.size() == b.net.size());
+    double f_scale = 0.0, m_scale = 0.0;
+    for (const BondState& x : a.net.bonds()) {
+      f_scale = std::max({f_scale, std::abs(x.F_n), x.F_s.norm()});
+      m_scale = std::max({m_scale, std::abs(x.M_n), x.M_s.norm()});
+    }
+    REQUIRE(f_scale > 0.0);  // (moments are still zero after one step from rest)
+    double df = 0.0, dm = 0.0, dn = 0.0;
     for (std::size_t s = 0; s < a.net.size(); ++s) {
       const BondState &x = a.net.bonds()[s], &y = b.net.bonds()[s];
       REQUIRE(x.i == y.i);
-      REQUIRE(x.F_n == y.F_n);
-      REQUIRE(x.F_s == y.F_s);
-      REQUIRE(x.M_n == y.M_n);
-      REQUIRE(x.M_s == y.M_s);
-      REQUIRE(x.normal == y.normal);
+      REQUIRE(x.j == y.j);
+      REQUIRE(x.status == y.status);
+      df = std::max({df, std::abs(x.F_n - y.F_n), (x.F_s - y.F_s).norm()});
+      dm = std::max({dm, std::abs(x.M_n - y.M_n), (x.M_s - y.M_s).norm()});
+      dn = std::max(dn, (x.normal - y.normal).norm());
     }
-    CHECK(a.net.break_log() == b.net.break_log());
-    CHECK(!a.net.break_log().empty());
+    INFO(threads << " threads: bond force, moment, normal differences " << df / f_scale << ", "
+                 << dm / m_scale << ", " << dn);
+    CHECK(df <= 1e-12 * f_scale);
+    CHECK(dm <= 1e-12 * m_scale);
+    CHECK(dn <= 1e-14);
+    // the same bonds break, for the same cause, with the same stresses to rounding
+    const auto &log_a = a.net.break_log(), &log_b = b.net.break_log();
+    CHECK(!log_a.empty());
+    REQUIRE(log_a.size() == log_b.size());
+    for (std::size_t k = 0; k < log_a.size(); ++k) {
+      const BondEndRecord &p = log_a[k], &q = log_b[k];
+      CHECK(p.id_i == q.id_i);
+      CHECK(p.id_j == q.id_j);
+      CHECK(p.cause == q.cause);
+      CHECK(p.t_s == q.t_s);
+      CHECK(p.sigma_ratio == Approx(q.sigma_ratio).epsilon(1e-12));
+      CHECK(p.tau_ratio == Approx(q.tau_ratio).epsilon(1e-12));
+      CHECK(std::abs(p.F_n - q.F_n) <= 1e-12 * f_scale);
+      CHECK(std::abs(p.F_s - q.F_s) <= 1e-12 * f_scale);
+      CHECK((p.point - q.point).norm() <= 1e-15);
+    }
     // particle loads: the same sums in another order
     double worst = 0.0, scale = 0.0;
     for (std::size_t i = 0; i < a.w.particles().size(); ++i) {
