@@ -27,7 +27,9 @@
 //    −(F_t + c_s v_t)/k_s, and capped at its trial length (the length before the reset): the
 //    spring then never stores more elastic energy than the friction limit allows,
 //    μ²f_n²/(2k_s), nor more than the displacement put into it, whatever the dashpots do.
+#include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "dem/contact_params.hpp"
 #include "dem/vec3.hpp"
@@ -65,9 +67,11 @@ struct ViscousForce {
 // the current normal n, keeping its length: project out ξ·n, then scale by
 // f = |ξ|/|ξ_projected| = 1/√(1−u), u = (ξ·n)²/|ξ|². The normal turns little per step
 // (u < 1e-6 means less than 1e-3 rad), where f = 1 + u/2 + 3u²/8 to 3e-19 — a division
-// instead of a division and a square root on the critical path of every contact. Below
-// u = 1e-12 (a turn of less than 1e-6 rad: 63 % of the contacts of the settled benchmark bed)
-// the length lost, under 5e-13 relative, is not restored, which saves the division too.
+// instead of a division and a square root on the critical path of every contact. The series
+// is applied to every turn below 1e-3 rad, the tiniest too: skipping turns below 1e-6 rad (63 %
+// of the contacts of the settled benchmark bed) saved the division but put a branch that goes
+// either way at random in every contact (+2.9 % step speed without it, median of interleaved
+// pairs of runs).
 inline void rotate_spring_into_plane(double* xi, double nx, double ny, double nz) {
   const double len2 = xi[0] * xi[0] + xi[1] * xi[1] + xi[2] * xi[2];
   const double s = xi[0] * nx + xi[1] * ny + xi[2] * nz;
@@ -75,9 +79,16 @@ inline void rotate_spring_into_plane(double* xi, double nx, double ny, double nz
   xi[1] -= s * ny;
   xi[2] -= s * nz;
   const double s2 = s * s;
-  if (!(s2 < len2) || s2 <= 1e-12 * len2) return;  // ξ = 0, along n, or barely turned
-  const double u = s2 / len2;
-  const double f = u < 1e-6 ? 1.0 + u * (0.5 + 0.375 * u) : 1.0 / std::sqrt(1.0 - u);
+  const double u = s2 / std::max(len2, std::numeric_limits<double>::min());  // ξ = 0: u = 0
+  if (!(u < 1e-6)) {  // rare: a turn of more than 1e-3 rad in one step
+    if (!(u < 1.0)) return;  // ξ along n: nothing left to rescale
+    const double f = 1.0 / std::sqrt(1.0 - u);
+    xi[0] *= f;
+    xi[1] *= f;
+    xi[2] *= f;
+    return;
+  }
+  const double f = 1.0 + u * (0.5 + 0.375 * u);
   xi[0] *= f;
   xi[1] *= f;
   xi[2] *= f;

@@ -236,6 +236,7 @@ void pass_range(const PassData& d, std::size_t begin, std::size_t end, Vec3* F, 
       }
     }
     for (std::size_t i = b0; i < b1; ++i) {
+      if (d.wall_offset[i] == d.wall_offset[i + 1]) continue;  // most particles: no wall near
       const Vec3 xi = d.x[i];
       const Vec3 vi = d.v[i];
       const Vec3 wi = d.w[i];
@@ -256,7 +257,8 @@ void pass_range(const PassData& d, std::size_t begin, std::size_t end, Vec3* F, 
         dist = (xi - el.a).dot(el.b);
         n = el.b;
         cp = xi - dist * el.b;
-      } else {
+      } else if (!(el.kind == WallElementKind::profile_segment &&
+                   cylinder_band_closest_point(el, s, xi, cp, n, dist))) {  // inlined too
         wall_closest_point(el, s, xi, cp, n, dist);
       }
       const double delta = ri - dist;

@@ -2,6 +2,8 @@
 // The walls at the current time: each set's pose, surface motion, law constants and the loads
 // the particles put on it in the last contact pass; and every element in world coordinates (a
 // flat array the contact pass indexes by global element number).
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -59,6 +61,30 @@ struct WallSetState {
   }
 };
 
+// The closest point on a cylinder band (a profile segment of constant radius: the beaker's wall,
+// a rotor's side) when x lies between the band's ends and off its surface and axis: straight
+// across, one square root and one division instead of the general segment's two of each (the
+// general case measured 4.9 % of the benchmark's time as an out-of-line call). Returns false
+// when the general case must decide (an end, the surface itself, the axis).
+inline bool cylinder_band_closest_point(const WallElementWorld& e, const WallSetState& s,
+                                        const Vec3& x, Vec3& point, Vec3& normal,
+                                        double& distance) {
+  const double R = e.segment.rho0;
+  if (e.segment.rho1 != R) return false;
+  const Vec3 d = x - s.profile_origin;
+  const double z = d.dot(s.profile_axis);
+  if (!(z > std::min(e.segment.z0, e.segment.z1) && z < std::max(e.segment.z0, e.segment.z1)))
+    return false;
+  const Vec3 radial = d - z * s.profile_axis;
+  const double rho = radial.norm();
+  if (!(rho > 0.0) || rho == R) return false;
+  const Vec3 e_rho = radial / rho;
+  point = s.profile_origin + z * s.profile_axis + R * e_rho;
+  distance = std::abs(rho - R);
+  normal = rho > R ? e_rho : Vec3(-e_rho);
+  return true;
+}
+
 // Closest-point geometry of particle centre x against element e: the contact point on the wall,
 // the unit normal from the wall to the particle and the (signed, for planes) distance.
 inline void wall_closest_point(const WallElementWorld& e, const WallSetState& s, const Vec3& x,
@@ -71,6 +97,7 @@ inline void wall_closest_point(const WallElementWorld& e, const WallSetState& s,
       return;
     }
     case WallElementKind::profile_segment: {
+      if (cylinder_band_closest_point(e, s, x, point, normal, distance)) return;
       const Vec3 d = x - s.profile_origin;
       const double z = d.dot(s.profile_axis);
       const Vec3 radial = d - z * s.profile_axis;

@@ -64,6 +64,54 @@ TEST_CASE("profile walls: a cylinder, its caps and a cone, by closest point") {
   CHECK_FALSE(inside_profile(cone.profile, 0.04, 0.0375));
 }
 
+TEST_CASE("cylinder band shortcut: straight across inside and outside and a tilted axis") {
+  // the band of a cylinder of radius 10 mm about an axis through (0.01, 0.02, 0) along
+  // (1, 1, 2)/sqrt(6), from z = 5 to 160 mm along it
+  const Vec3 axis = Vec3(1, 1, 2).normalized();
+  const Vec3 origin(0.01, 0.02, 0.0);
+  WallSetState s;
+  s.profile_origin = origin;
+  s.profile_axis = axis;
+  WallElementWorld e;
+  e.kind = WallElementKind::profile_segment;
+  e.segment = ProfileSegment{0.010, 0.005, 0.010, 0.160};
+  const Vec3 u = axis.cross(Vec3::UnitX()).normalized(), w = axis.cross(u);
+  for (const double rho : {0.004, 0.0099, 0.0101, 0.013}) {
+    for (const double phi : {0.0, 1.0, 2.5, -2.0}) {
+      const double z = 0.07;
+      const Vec3 e_rho = std::cos(phi) * u + std::sin(phi) * w;
+      const Vec3 x = origin + z * axis + rho * e_rho;
+      Vec3 p = Vec3::Zero(), n = Vec3::Zero();
+      double d = -1.0;
+      REQUIRE(cylinder_band_closest_point(e, s, x, p, n, d));
+      CHECK(d == Approx(std::abs(rho - 0.010)).epsilon(1e-10));
+      CHECK((p - (origin + z * axis + 0.010 * e_rho)).norm() < 1e-15);
+      CHECK((n - (rho > 0.010 ? e_rho : Vec3(-e_rho))).norm() < 1e-12);  // wall → particle
+      // the general segment code (no shortcut) gives the same
+      const ProfileSegment seg = e.segment;
+      double rc, zc;
+      closest_point_on_segment_2d(rho, z, seg, rc, zc);
+      CHECK(rc == Approx(0.010).epsilon(1e-15));
+      CHECK(zc == Approx(z).epsilon(1e-12));
+    }
+  }
+  Vec3 p = Vec3::Zero(), n = Vec3::Zero();
+  double d = 0.0;
+  // beyond an end, on the axis, or a cone: the general code decides
+  CHECK_FALSE(cylinder_band_closest_point(e, s, origin + 0.2 * axis + 0.013 * u, p, n, d));
+  CHECK_FALSE(cylinder_band_closest_point(e, s, origin + 0.001 * axis + 0.013 * u, p, n, d));
+  WallSetState upright;  // axis z through the origin: a point on it has ρ = 0 exactly
+  CHECK_FALSE(cylinder_band_closest_point(e, upright, Vec3(0.0, 0.0, 0.07), p, n, d));
+  WallElementWorld cone = e;
+  cone.segment = ProfileSegment{0.045, 0.0, 0.020, 0.075};
+  CHECK_FALSE(cylinder_band_closest_point(cone, s, origin + 0.03 * axis + 0.01 * u, p, n, d));
+  // and wall_closest_point takes the shortcut's answer where it applies
+  const Vec3 x = origin + 0.05 * axis + 0.0123 * w;
+  wall_closest_point(e, s, x, p, n, d);
+  CHECK(d == Approx(0.0023).epsilon(1e-10));
+  CHECK((n - w).norm() < 1e-12);
+}
+
 TEST_CASE("disc rotor: 8 sides give the 32 wall elements of the issue") {
   WallSet w = make_disc_rotor("disc", Vec3(0, 0, 0.03), Vec3::UnitZ(), 0.0175, 0.0016, 8);
   CHECK(w.triangles.size() == 32);
