@@ -109,9 +109,9 @@ TEST_CASE("reclassification is reproducible, seed-dependent and independent of p
   CHECK(ids(p1) == ids(p2));
   CHECK(ids(p1) != ids(p3));
   // same particles listed in reverse order: the same ids move
-  Pop r = a;
-  std::reverse(r.cls.begin(), r.cls.end());
-  std::reverse(r.id.begin(), r.id.end());
+  Pop r = a;  // (reversed copies, not std::reverse: GCC 12 -march=native warns falsely on it)
+  r.cls.assign(a.cls.rbegin(), a.cls.rend());
+  r.id.assign(a.id.rbegin(), a.id.rend());
   CHECK(ids(plan_reclassification(r.cls, r.id, {0, 50, 50}, 7)) == ids(p1));
   // the chosen half is not the first or last half of the insertion order
   const auto chosen = ids(p1);

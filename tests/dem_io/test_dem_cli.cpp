@@ -101,6 +101,26 @@ TEST_CASE("bench dem --json prints one object with the contract keys") {
   CHECK(j["dt_s"].get<double>() == 1e-4);
 }
 
+TEST_CASE("bench dem --pin-threads says what it did and refuses an unknown word with status 2") {
+  const fs::path d = scratch("cli_bench_pin");
+  const Run off = run_thixodem("bench dem --json --steps 2 --threads 2 --pin-threads off", d);
+  INFO(off.err);
+  REQUIRE(off.status == 0);
+  const nlohmann::json j_off = nlohmann::json::parse(off.out);
+  CHECK(j_off["threads_pinned"] == false);
+  CHECK(j_off["pinning"].get<std::string>().find("off") != std::string::npos);
+  CHECK(j_off.contains("build_cpu"));
+  const Run on = run_thixodem("bench dem --json --steps 2 --threads 2 --pin-threads on", d);
+  REQUIRE(on.status == 0);
+  const nlohmann::json j_on = nlohmann::json::parse(on.out);
+  if (j_on["pinning"].get<std::string>().find("usable CPUs") == std::string::npos &&
+      j_on["pinning"].get<std::string>().find("OMP_") == std::string::npos)  // 2 CPUs, no runtime binding
+    CHECK(j_on["threads_pinned"] == true);
+  const Run bad = run_thixodem("bench dem --json --steps 2 --pin-threads maybe", d);
+  CHECK(bad.status == 2);
+  CHECK(bad.err.find("--pin-threads") != std::string::npos);
+}
+
 TEST_CASE("bench dem --write-lammps-data writes the standard packing for the peers") {
   const fs::path d = scratch("cli_lammps_data");
   const Run r = run_thixodem("bench dem --write-lammps-data packing.data", d);
