@@ -80,12 +80,18 @@ TEST_CASE("thixodem dem exits 2 on overlapping spheres and on a missing scene fi
   CHECK(missing.status == 2);
 }
 
-TEST_CASE("bench dem --json prints one object with the contract keys") {
-  const fs::path d = scratch("cli_bench");
-  const Run r = run_thixodem("bench dem --json --steps 2 --threads 1", d);
+namespace {
+// `thixodem bench dem --json ARGS` in directory d: it must succeed; its one JSON object.
+nlohmann::json bench_json(const std::string& args, const fs::path& d) {
+  const Run r = run_thixodem("bench dem --json " + args, d);
   INFO(r.err);
   REQUIRE(r.status == 0);
-  const nlohmann::json j = nlohmann::json::parse(r.out);
+  return nlohmann::json::parse(r.out);
+}
+}  // namespace
+
+TEST_CASE("bench dem --json prints one object with the contract keys") {
+  const nlohmann::json j = bench_json("--steps 2 --threads 1", scratch("cli_bench"));
   for (const char* k : {"particles", "steps", "threads", "wall_s", "particle_steps_per_s",
                         "peak_rss_kb", "top_z_mm", "rebuilds"})
     CHECK(j.contains(k));
@@ -103,16 +109,11 @@ TEST_CASE("bench dem --json prints one object with the contract keys") {
 
 TEST_CASE("bench dem --pin-threads says what it did and refuses an unknown word with status 2") {
   const fs::path d = scratch("cli_bench_pin");
-  const Run off = run_thixodem("bench dem --json --steps 2 --threads 2 --pin-threads off", d);
-  INFO(off.err);
-  REQUIRE(off.status == 0);
-  const nlohmann::json j_off = nlohmann::json::parse(off.out);
+  const nlohmann::json j_off = bench_json("--steps 2 --threads 2 --pin-threads off", d);
   CHECK(j_off["threads_pinned"] == false);
   CHECK(j_off["pinning"].get<std::string>().find("off") != std::string::npos);
   CHECK(j_off.contains("build_cpu"));
-  const Run on = run_thixodem("bench dem --json --steps 2 --threads 2 --pin-threads on", d);
-  REQUIRE(on.status == 0);
-  const nlohmann::json j_on = nlohmann::json::parse(on.out);
+  const nlohmann::json j_on = bench_json("--steps 2 --threads 2 --pin-threads on", d);
   if (j_on["pinning"].get<std::string>().find("usable CPUs") == std::string::npos &&
       j_on["pinning"].get<std::string>().find("OMP_") == std::string::npos)  // 2 CPUs, no runtime binding
     CHECK(j_on["threads_pinned"] == true);
