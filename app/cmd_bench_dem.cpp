@@ -24,7 +24,6 @@
 // particle_steps_per_cpu_s (process CPU time of the loop, less sensitive to other processes on
 // a shared machine), phase_*_s (World::phase_times over the loop).
 #include <CLI/CLI.hpp>
-#include <omp.h>
 #include <sys/resource.h>
 
 #include <algorithm>
@@ -119,15 +118,15 @@ int run_bench(const BenchArgs& a) {
   const auto t_setup = clock_type::now();
   dem::World w(dem::standard_config(s, a.threads), s.contact, s.contact);
   dem::populate_standard_world(w, s);
-  const dem::PinningReport pinning = dem::pin_openmp_threads(
-      a.threads > 0 ? a.threads : omp_get_max_threads(), dem::parse_thread_pinning(a.pin_threads));
   const double inf = std::numeric_limits<double>::infinity();
   std::unique_ptr<dem::BondNetwork> net;
   if (a.bonded) {
     net = std::make_unique<dem::BondNetwork>(dem::BondLaw{1000.0, 400.0, inf, inf, 0.5});
     w.add_extension(net.get());
   }
-  w.initialize();
+  w.initialize();  // resolves --threads 0 to the OpenMP default
+  const dem::PinningReport pinning =
+      dem::pin_openmp_threads(w.threads(), dem::parse_thread_pinning(a.pin_threads));
   const double setup_s = seconds_since(t_setup);
   std::size_t bonds = 0;
   double settle_s = 0.0, bond_dt_ratio = 0.0;

@@ -259,7 +259,7 @@ void pass_range(const PassData& d, std::size_t begin, std::size_t end, Vec3* F, 
         cp = xi - dist * el.b;
       } else if (!(el.kind == WallElementKind::profile_segment &&
                    cylinder_band_closest_point(el, s, xi, cp, n, dist))) {  // inlined too
-        wall_closest_point(el, s, xi, cp, n, dist);
+        wall_closest_point_general(el, s, xi, cp, n, dist);
       }
       const double delta = ri - dist;
       bool skip = !(delta > 0.0);

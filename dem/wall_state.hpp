@@ -85,10 +85,11 @@ inline bool cylinder_band_closest_point(const WallElementWorld& e, const WallSet
   return true;
 }
 
-// Closest-point geometry of particle centre x against element e: the contact point on the wall,
-// the unit normal from the wall to the particle and the (signed, for planes) distance.
-inline void wall_closest_point(const WallElementWorld& e, const WallSetState& s, const Vec3& x,
-                               Vec3& point, Vec3& normal, double& distance) {
+// The general closest-point code of every element kind, without the cylinder-band shortcut (for
+// the contact pass, which tried cylinder_band_closest_point inline first).
+inline void wall_closest_point_general(const WallElementWorld& e, const WallSetState& s,
+                                       const Vec3& x, Vec3& point, Vec3& normal,
+                                       double& distance) {
   switch (e.kind) {
     case WallElementKind::plane: {
       distance = (x - e.a).dot(e.b);
@@ -97,7 +98,6 @@ inline void wall_closest_point(const WallElementWorld& e, const WallSetState& s,
       return;
     }
     case WallElementKind::profile_segment: {
-      if (cylinder_band_closest_point(e, s, x, point, normal, distance)) return;
       const Vec3 d = x - s.profile_origin;
       const double z = d.dot(s.profile_axis);
       const Vec3 radial = d - z * s.profile_axis;
@@ -130,6 +130,16 @@ inline void wall_closest_point(const WallElementWorld& e, const WallSetState& s,
     const Vec3 e_rho = radial.norm() > 0.0 ? Vec3(radial.normalized()) : Vec3::UnitX();
     normal = (dz * e_rho - dr * s.profile_axis).normalized();
   }
+}
+
+// Closest-point geometry of particle centre x against element e: the contact point on the wall,
+// the unit normal from the wall to the particle and the (signed, for planes) distance.
+inline void wall_closest_point(const WallElementWorld& e, const WallSetState& s, const Vec3& x,
+                               Vec3& point, Vec3& normal, double& distance) {
+  if (e.kind == WallElementKind::profile_segment &&
+      cylinder_band_closest_point(e, s, x, point, normal, distance))
+    return;
+  wall_closest_point_general(e, s, x, point, normal, distance);
 }
 
 }  // namespace thixodem::dem

@@ -117,20 +117,10 @@ class Reader {
     if (!o.attrExists(name)) fail("attribute '" + name + "' of " + path + " is missing");
   }
   double f64(const H5::H5Object& o, const std::string& path, const std::string& name) const {
-    need_attribute(o, path, name);
-    H5::Attribute a = o.openAttribute(name);
-    if (a.getTypeClass() != H5T_FLOAT) fail("attribute '" + name + "' of " + path + " is not a number");
-    double x = 0.0;
-    a.read(H5::PredType::NATIVE_DOUBLE, &x);
-    return x;
+    return scalar<double>(o, path, name, H5T_FLOAT, "a number");
   }
   std::uint64_t u64(const H5::H5Object& o, const std::string& path, const std::string& name) const {
-    need_attribute(o, path, name);
-    H5::Attribute a = o.openAttribute(name);
-    if (a.getTypeClass() != H5T_INTEGER) fail("attribute '" + name + "' of " + path + " is not an integer");
-    std::uint64_t x = 0;
-    a.read(H5::PredType::NATIVE_UINT64, &x);
-    return x;
+    return scalar<std::uint64_t>(o, path, name, H5T_INTEGER, "an integer");
   }
   std::string text(const H5::H5Object& o, const std::string& path, const std::string& name) const {
     need_attribute(o, path, name);
@@ -143,6 +133,18 @@ class Reader {
   }
 
  private:
+  // one scalar attribute of the given class, read as T (h5_type<T>: io/hdf5_writer.hpp)
+  template <class T>
+  T scalar(const H5::H5Object& o, const std::string& path, const std::string& name,
+           H5T_class_t type_class, const char* what) const {
+    need_attribute(o, path, name);
+    H5::Attribute a = o.openAttribute(name);
+    if (a.getTypeClass() != type_class)
+      fail("attribute '" + name + "' of " + path + " is not " + what);
+    T x{};
+    a.read(h5_type<T>(), &x);
+    return x;
+  }
   std::string file_;
 };
 
