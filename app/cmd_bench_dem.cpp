@@ -1,4 +1,5 @@
-// `thixodem bench dem [--threads N] [--steps S] [--json] [--scene settle|rotor] [--bonded ...]`
+// `thixodem bench dem [--threads N] [--pin-threads M] [--balance measured|cost] [--steps S] [--json]
+//                    [--scene settle|rotor] [--bonded ...]`
 //
 // The DEM throughput benchmark of issue 3 (never a ctest test): the standard scene of
 // shared/notes/bench-scene.md exactly as dem/standard_scenes.hpp builds it (5903 spheres,
@@ -64,6 +65,7 @@ struct BenchArgs {
   double bond_k_n = 1000.0;  // N/m
   double bond_k_s = 400.0;   // N/m
   std::string pin_threads = "auto";
+  std::string balance = "measured";
 };
 
 double process_cpu_s() {
@@ -116,7 +118,9 @@ int run_bench(const BenchArgs& a) {
     return 0;
   }
   const auto t_setup = clock_type::now();
-  dem::World w(dem::standard_config(s, a.threads), s.contact, s.contact);
+  dem::WorldConfig config = dem::standard_config(s, a.threads);
+  config.balance = dem::parse_range_balance(a.balance);
+  dem::World w(config, s.contact, s.contact);
   dem::populate_standard_world(w, s);
   const double inf = std::numeric_limits<double>::infinity();
   std::unique_ptr<dem::BondNetwork> net;
@@ -187,6 +191,9 @@ int run_bench(const BenchArgs& a) {
     j["threads"] = w.threads();
     j["threads_pinned"] = pinning.pinned;
     j["pinning"] = pinning.detail;
+    j["balance"] = a.balance;
+    j["range_shares"] = w.range_shares();
+    j["rebalances"] = w.rebalance_count();
     j["wall_s"] = wall_s;
     j["particle_steps_per_s"] = pps;
     j["cpu_s"] = cpu_s;
@@ -241,6 +248,12 @@ int run_bench(const BenchArgs& a) {
               a.scene.c_str(), a.bonded ? " (bonded)" : "", w.particles().size(), w.threads(),
               w.dt_s(), w.time_step().ratio);
   std::printf("%s\n", pinning.detail.c_str());
+  if (w.threads() > 1) {
+    std::printf("thread balance %s: %llu rebalances, shares", a.balance.c_str(),
+                static_cast<unsigned long long>(w.rebalance_count()));
+    for (const double share : w.range_shares()) std::printf(" %.3f", share);
+    std::printf("\n");
+  }
   if (a.bonded)
     std::printf("settled %lld steps in %.2f s, then bonded %zu touching pairs (k_n %g, k_s %g N/m; "
                 "dt %g s, dt_crit with bonds %g s, ratio %.3g)\n",
@@ -278,6 +291,10 @@ void add_bench_dem_command(CLI::App& bench, int& exit_code) {
                   "bind OpenMP thread t to the t-th usable CPU: auto (default: when the threads fill "
                   "the usable CPUs), on, off; OMP_PROC_BIND / OMP_PLACES, when set, win")
       ->check(CLI::IsMember({"auto", "on", "off"}));
+  cmd->add_option("--balance", args->balance,
+                  "how the particles are split between the threads: measured (default: each "
+                  "thread's share follows its measured speed) or cost (bit-identical repeats)")
+      ->check(CLI::IsMember({"cost", "measured"}));
   cmd->add_option("--steps", args->steps, "time steps to time (default 20000 = 2 s of settling)")
       ->check(CLI::Range(1LL, 100000000LL));
   cmd->add_flag("--json", args->json,

@@ -1,4 +1,5 @@
-// `thixodem dem SCENE.toml [-o DIR] [--threads N] [--steps S] [--checkpoint-interval-s T]
+// `thixodem dem SCENE.toml [-o DIR] [--threads N] [--pin-threads M] [--balance measured|cost]
+//                [--steps S] [--checkpoint-interval-s T]
 //                [--restart DIR/checkpoint.h5] [-q]`
 //
 // Reads a DEM scene (docs/DEM_IO.md; io/scene_dem.hpp), builds and initialises the world,
@@ -97,6 +98,7 @@ struct DemArgs {
   std::optional<double> checkpoint_interval_s;
   std::string restart;
   std::string pin_threads = "auto";
+  std::optional<std::string> balance;
   bool quiet = false;
 };
 
@@ -113,7 +115,8 @@ long first_differing_line(const std::string& a, const std::string& b) {
 
 int run_dem_command(const DemArgs& a) {
   const StopOnSignals signals;  // from the start: a signal during the set-up stops at step one
-  const io::DemScene scene = io::read_dem_scene(a.scene);
+  io::DemScene scene = io::read_dem_scene(a.scene);
+  if (a.balance) scene.config.balance = dem::parse_range_balance(*a.balance);
   if (a.threads && (*a.threads < 0 || *a.threads > 64))
     throw io::InputError("--threads", std::nullopt, "threads", "expected 0 (all cores) to 64");
   if (a.checkpoint_interval_s && !(*a.checkpoint_interval_s >= 0.0 && std::isfinite(*a.checkpoint_interval_s)))
@@ -167,6 +170,11 @@ int run_dem_command(const DemArgs& a) {
                 scene.source_name.c_str(), world->particles().size(), world->wall_set_count(),
                 world->threads());
     std::printf("%s\n", pinning.detail.c_str());
+    if (world->threads() > 1)
+      std::printf("thread balance: %s\n",
+                  scene.config.balance == dem::RangeBalance::measured
+                      ? "measured (ranges follow each thread's measured speed; repeats agree to rounding)"
+                      : "cost (repeats bit-identical)");
     std::printf("dt = %s s (%s), dt_crit = %s s, dt/dt_crit = %s; limited by the %s\n",
                 g(ts.dt_s).c_str(), ts.automatic ? "automatic" : "given", g(ts.dt_crit_s).c_str(),
                 g(ts.ratio, 3).c_str(), ts.limited_by.c_str());
@@ -302,6 +310,11 @@ void add_dem_command(CLI::App& root, int& exit_code) {
                   "bind OpenMP thread t to the t-th usable CPU: auto (default: when the threads fill "
                   "the usable CPUs), on, off; OMP_PROC_BIND / OMP_PLACES, when set, win")
       ->check(CLI::IsMember({"auto", "on", "off"}));
+  cmd->add_option("--balance", args->balance,
+                  "how the particles are split between the threads: measured (each thread's share "
+                  "follows its measured speed) or cost (bit-identical repeats); overrides the "
+                  "scene's `thread_balance` (default measured)")
+      ->check(CLI::IsMember({"cost", "measured"}));
   cmd->add_option("--steps", args->steps,
                   "run this many time steps instead of the scene's steps / duration_s (with "
                   "--restart: this many more steps)")

@@ -9,6 +9,7 @@ add_library(thixodem_dem STATIC
   packing.cpp
   world.cpp
   world_lists.cpp
+  range_balance.cpp        # the measured balance rule of the thread ranges (a plain function)
   world_diagnostics.cpp
   world_checkpoint.cpp     # checkpoint / restore of the whole world state (bit-identical restart)
   contact_pass.cpp

@@ -24,6 +24,7 @@ struct PassData {
   const double* sqrt_m_eff;
   const std::uint32_t* pair_offset;
   const std::uint32_t* pair_j;
+  const std::uint32_t* load_j;  // where the partner's loads go: pair_j, or N + ghost slot
   const PairState* pair_state;
   const std::int32_t* pair_slot;
   std::uint8_t* pair_touch;
@@ -137,7 +138,7 @@ void pass_range(const PassData& d, std::size_t begin, std::size_t end, Vec3* F, 
       const std::uint32_t e = cand[c] & 0x7FFFFFFFU;
       const bool touching_before = (cand[c] >> 31) != 0;
       const std::uint32_t i = cand_i[c];
-      const std::uint32_t j = d.pair_j[e];
+      const std::uint32_t jl = d.load_j[e];  // the partner's load slot
       const PairState state = d.pair_state[e];
       if (state == PairState::same_clump) {
         d.pair_touch[e] = 0;
@@ -177,11 +178,11 @@ void pass_range(const PassData& d, std::size_t begin, std::size_t end, Vec3* F, 
       const double tix = -arm_i * cx;
       const double tiy = -arm_i * cy;
       const double tiz = -arm_i * cz;
-      Vec3& Fj = F[j];
+      Vec3& Fj = F[jl];
       Fj.x() += fjx;
       Fj.y() += fjy;
       Fj.z() += fjz;
-      Vec3& Tj = T[j];
+      Vec3& Tj = T[jl];
       Tj.x() += tjx;
       Tj.y() += tjy;
       Tj.z() += tjz;
@@ -229,9 +230,10 @@ void pass_range(const PassData& d, std::size_t begin, std::size_t end, Vec3* F, 
         k.v_rel = Vec3(g.vx[c], g.vy[c], g.vz[c]);
         k.dt = d.dt;
         bonded.apply(d.pair_slot[e], k, buffer, load);
-        F[j] += load.force_j;
+        const std::uint32_t jl = d.load_j[e];
+        F[jl] += load.force_j;
         F[i] -= load.force_j;
-        T[j] += load.torque_j;
+        T[jl] += load.torque_j;
         T[i] += load.torque_i;
       }
     }
@@ -316,6 +318,7 @@ void World::contact_pass(double dt_increment) {
   d.sqrt_m_eff = pairs_.sqrt_m_eff.data();
   d.pair_offset = pairs_.offset.data();
   d.pair_j = pairs_.j.data();
+  d.load_j = threads_ > 1 ? load_j_.data() : pairs_.j.data();
   d.pair_state = pairs_.state.data();
   d.pair_slot = pairs_.law_slot.data();
   d.pair_touch = pairs_.touching.data();
@@ -329,6 +332,7 @@ void World::contact_pass(double dt_increment) {
   d.pp = pp_coeffs_;
   d.dt = dt_increment;
   const int nt = threads_;
+  const std::size_t n = p_.size();
   const std::size_t n_sets = wall_defs_.size();
   // A parallel-bond network registered as an extension is evaluated inside this pass (one
   // dynamic_cast per extension per step, never per contact): its bookkeeping first, then the
@@ -341,6 +345,10 @@ void World::contact_pass(double dt_increment) {
       with_bonds = net->size() > 0;
       break;
     }
+  // the measured balance times each range's pass (rebalance_ranges, world_lists.cpp)
+  const bool timed = nt > 1 && config_.balance == RangeBalance::measured;
+  if (timed)
+    for (std::size_t r = 0; r < static_cast<std::size_t>(nt); ++r) balance_cost_[r] += range_cost_[r];
 #pragma omp parallel num_threads(nt)
   {
     const int t = omp_get_thread_num();
@@ -370,12 +378,19 @@ void World::contact_pass(double dt_increment) {
       const std::size_t end = pass_begin_[static_cast<std::size_t>(r) + 1];
       Vec3* const F = buffers_.force[static_cast<std::size_t>(r)].data();
       Vec3* const T = buffers_.torque[static_cast<std::size_t>(r)].data();
+      // the ghost tail (loads on partners in other ranges, one slot each) starts from zero;
+      // cleared here by its writer, so its lines stay in this core's cache
+      const std::size_t n_ghosts = ghost_[static_cast<std::size_t>(r)].size();
+      std::fill(F + n, F + n + n_ghosts, Vec3::Zero());
+      std::fill(T + n, T + n + n_ghosts, Vec3::Zero());
+      const double t0 = timed ? omp_get_wtime() : 0.0;
       if (with_bonds) {
         pass_range(d, begin, end, F, T, acc, bond_policy, r);
       } else {
         NoBondedLaw bonded;
         pass_range(d, begin, end, F, T, acc, bonded, r);
       }
+      if (timed) balance_time_[static_cast<std::size_t>(r)] += omp_get_wtime() - t0;
     }
     if (nt > 1) {
 #pragma omp barrier

@@ -29,6 +29,8 @@ namespace thixodem::dem {
 class World;
 
 // Per-thread force and torque accumulators of the contact pass (index = particle index).
+// Entries 0 .. N−1 are the particles'; a buffer may be longer (the World keeps its range's
+// ghost loads past the end): extensions write only particle entries.
 struct ForceBuffers {
   std::vector<std::vector<Vec3>> force;   // [thread][particle], N
   std::vector<std::vector<Vec3>> torque;  // [thread][particle], N·m about the particle centre

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <stdexcept>
 
 #include "dem/integrator.hpp"
 
@@ -45,6 +46,16 @@ class PhaseClock {
   double t0_;
 };
 }  // namespace
+
+RangeBalance parse_range_balance(const std::string& text) {
+  if (text == "cost") return RangeBalance::cost;
+  if (text == "measured") return RangeBalance::measured;
+  throw std::invalid_argument("thread balance: expected cost or measured, got '" + text + "'");
+}
+
+const char* to_string(RangeBalance balance) {
+  return balance == RangeBalance::measured ? "measured" : "cost";
+}
 
 World::World(WorldConfig config, ContactParams particle_particle, ContactParams particle_wall)
     : config_(std::move(config)), pp_(particle_particle), pw_(particle_wall) {}
@@ -452,6 +463,10 @@ void World::initialize() {
   buffers_.force.assign(static_cast<std::size_t>(threads_), std::vector<Vec3>(p_.size(), Vec3::Zero()));
   buffers_.torque.assign(static_cast<std::size_t>(threads_), std::vector<Vec3>(p_.size(), Vec3::Zero()));
   thread_.assign(static_cast<std::size_t>(threads_), ThreadScratch{});
+  range_share_.assign(static_cast<std::size_t>(threads_), 1.0 / threads_);
+  balance_cost_.assign(static_cast<std::size_t>(threads_), 0.0);
+  balance_time_.assign(static_cast<std::size_t>(threads_), 0.0);
+  balance_steps_ = 0;
   for (auto& ts : thread_) {
     ts.wall_force.assign(wall_defs_.size(), Vec3::Zero());
     ts.wall_torque.assign(wall_defs_.size(), Vec3::Zero());
@@ -660,9 +675,16 @@ void World::middle_of_step() {
   }
   double wall_disp = 0.0;
   for (const auto& s : wall_state_) wall_disp = std::max(wall_disp, s.displacement_since_build());
+  // the measured balance: new shares every balance_interval_steps, applied by the rebuild if
+  // one is due anyway, else by a new partition of the current lists
+  const bool reshare = threads_ > 1 && config_.balance == RangeBalance::measured &&
+                       ++balance_steps_ > config_.balance_interval_steps && rebalance_ranges();
   if (rebuild_requested_ || 2.0 * max_disp_ >= skin_ || max_disp_ + wall_disp >= skin_) {
     PhaseClock c(times_.neighbor_s);
     rebuild_lists(true);
+  } else if (reshare) {
+    PhaseClock c(times_.neighbor_s);
+    partition_ranges();
   }
   {
     PhaseClock c(times_.contact_s);

@@ -30,6 +30,11 @@
 
 namespace thixodem::dem {
 
+enum class RangeBalance { cost, measured };
+// "cost" / "measured"; anything else is a std::invalid_argument naming the choices
+RangeBalance parse_range_balance(const std::string& text);
+const char* to_string(RangeBalance balance);
+
 struct WorldConfig {
   Vec3 gravity = Vec3(0.0, 0.0, -9.81);  // m/s²
   double dt_s = 0.0;       // requested step; 0 = dt_safety × critical step
@@ -37,6 +42,14 @@ struct WorldConfig {
   double skin_m = 0.0;     // Verlet skin; 0 = half the smallest radius
   std::uint64_t reorder_interval_steps = 1000;  // renumber in cell order at most this often
   int threads = 0;                              // 0 = omp_get_max_threads()
+  // How the particles are split between the threads (the contiguous ranges of every sweep):
+  // by the contact pass's cost (a run is then a pure function of its input for a given thread
+  // count), or measured — every balance_interval_steps each range's share follows its measured
+  // speed (cores that are not equally fast, as the virtual CPUs of a shared host often are:
+  // faster, but the summation order then depends on the timings, so repeats agree only to
+  // rounding). One thread: no ranges to balance.
+  RangeBalance balance = RangeBalance::measured;
+  std::uint64_t balance_interval_steps = 100;
   double overlap_tolerance = 1e-3;  // initial overlap allowed, as a fraction of the smaller radius
   std::optional<Vec3> domain_min;   // box of the cell grid; default: walls + particles + margin
   std::optional<Vec3> domain_max;
@@ -135,6 +148,9 @@ class World {
   const WorldConfig& config() const { return config_; }
   double skin_m() const { return skin_; }
   int threads() const { return threads_; }
+  // the threads' shares of the contact pass cost (equal, or as the measured balance set them)
+  const std::vector<double>& range_shares() const { return range_share_; }
+  std::uint64_t rebalance_count() const { return rebalances_; }
   const ContactParams& particle_params() const { return pp_; }
   const ContactParams& wall_params() const { return pw_; }
   const Particles& particles() const { return p_; }
@@ -230,12 +246,31 @@ class World {
   std::vector<std::uint32_t> pass_begin_;  // particle ranges, one per thread (all sweeps)
   std::int64_t range_begin(int r) const { return pass_begin_[static_cast<std::size_t>(r)]; }
   // ghost_[b]: the particles outside range b whose loads range b's contact pass writes (its
-  // owners' partners across the range boundary), sorted. After the pass each range pulls those
-  // entries of the other buffers into its own, so the reduction reads one buffer per particle
-  // (all of them only when extensions write the buffers too).
+  // owners' partners across the range boundary), sorted; ghost s of range b has load slot
+  // N + s in buffer b (the buffer's tail past the particles), and load_j_ gives each list entry
+  // its partner's load slot (the partner's index, or N + s across the boundary). After the
+  // pass each range adds the tail slots of its particles into its own entries, so the
+  // reduction reads one buffer per particle (all of them only when extensions write the
+  // buffers too), and a range's writes never touch a line of another range's particles.
   std::vector<std::vector<std::uint32_t>> ghost_;
+  std::vector<std::uint32_t> load_j_;
   void build_ghost_lists();
   void pull_ghost_loads(int range);
+  double pass_cost(std::size_t i) const {  // the contact pass's work for particle i
+    return 1.0 + (pairs_.offset[i + 1] - pairs_.offset[i]) +
+           2.0 * (wall_contacts_.offset[i + 1] - wall_contacts_.offset[i]);
+  }
+  double total_pass_cost() const {
+    return static_cast<double>(p_.size()) + static_cast<double>(pairs_.entries()) +
+           2.0 * static_cast<double>(wall_contacts_.entries());
+  }
+  void partition_ranges();
+  bool rebalance_ranges();
+  std::vector<double> range_share_;   // fraction of the total pass cost given to each range
+  std::vector<double> range_cost_;    // pass cost of each range as partitioned
+  std::vector<double> balance_cost_;  // Σ over steps since the last rebalance: range cost
+  std::vector<double> balance_time_;  // and its contact pass's wall-clock time, s
+  std::uint64_t balance_steps_ = 0, rebalances_ = 0;
   ForceBuffers buffers_;
   struct alignas(64) ThreadScratch {
     double max_disp2 = 0.0;

@@ -230,26 +230,23 @@ void World::restore(const WorldCheckpoint& c) {
   lost_.clear();
   max_disp_ = 0.0;  // recomputed by the next drift
 
-  const std::size_t N = p_.size();
+  range_share_.assign(static_cast<std::size_t>(threads_), 1.0 / threads_);
   if (c.threads == threads_ && c.pass_begin.size() == static_cast<std::size_t>(threads_) + 1) {
     pass_begin_ = c.pass_begin;  // the same summation order as the run that wrote it
-  } else {
-    // another thread count: the balance rule of rebuild_lists (world_lists.cpp) over the
-    // restored lists — cost ~ 1 per particle + 1 per pair entry + 2 per wall entry
-    pass_begin_.assign(static_cast<std::size_t>(threads_) + 1, static_cast<std::uint32_t>(N));
-    pass_begin_[0] = 0;
-    const double total = static_cast<double>(N) + static_cast<double>(pairs_.entries()) +
-                         2.0 * static_cast<double>(wall_contacts_.entries());
-    double acc = 0.0;
-    int t = 1;
-    for (std::size_t i = 0; i < N && t < threads_; ++i) {
-      acc += 1.0 + (pairs_.offset[i + 1] - pairs_.offset[i]) +
-             2.0 * (wall_contacts_.offset[i + 1] - wall_contacts_.offset[i]);
-      while (t < threads_ && acc >= total * t / threads_)
-        pass_begin_[static_cast<std::size_t>(t++)] = static_cast<std::uint32_t>(i + 1);
+    // the cost balance cuts every later partition at equal shares again; a measured one goes
+    // on from the shares those ranges represent
+    const double total = config_.balance == RangeBalance::measured ? total_pass_cost() : 0.0;
+    range_cost_.assign(static_cast<std::size_t>(threads_), 0.0);
+    for (int r = 0; r < threads_; ++r) {
+      auto& cost = range_cost_[static_cast<std::size_t>(r)];
+      for (auto i = static_cast<std::size_t>(range_begin(r)); i < static_cast<std::size_t>(range_begin(r + 1)); ++i)
+        cost += pass_cost(i);
+      if (total > 0.0) range_share_[static_cast<std::size_t>(r)] = cost / total;
     }
+    build_ghost_lists();
+  } else {
+    partition_ranges();  // another thread count: equal shares over the restored lists
   }
-  build_ghost_lists();
   // between steps the thread buffers are zero (the reduction clears them) and no fault is
   // pending
   for (auto& b : buffers_.force) std::fill(b.begin(), b.end(), Vec3::Zero());

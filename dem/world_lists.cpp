@@ -8,6 +8,7 @@
 #include <utility>
 #include <vector>
 
+#include "dem/range_balance.hpp"
 #include "dem/world.hpp"
 #include "dem/message_format.hpp"
 
@@ -95,26 +96,52 @@ void World::rebuild_lists(bool allow_reorder) {
     s.offset_at_build = s.offset;
     s.angle_at_build = s.angle;
   }
-  // balance the contact pass: cost ~ 1 per particle + 1 per pair entry + 2 per wall entry
-  pass_begin_.assign(static_cast<std::size_t>(threads_) + 1, static_cast<std::uint32_t>(n));
-  pass_begin_[0] = 0;
-  const double total = static_cast<double>(n) + static_cast<double>(pairs_.entries()) +
-                       2.0 * static_cast<double>(wall_contacts_.entries());
-  double acc = 0.0;
-  int t = 1;
-  for (std::size_t i = 0; i < n && t < threads_; ++i) {
-    acc += 1.0 + (pairs_.offset[i + 1] - pairs_.offset[i]) +
-           2.0 * (wall_contacts_.offset[i + 1] - wall_contacts_.offset[i]);
-    while (t < threads_ && acc >= total * t / threads_) pass_begin_[static_cast<std::size_t>(t++)] =
-        static_cast<std::uint32_t>(i + 1);
-  }
-  build_ghost_lists();
+  partition_ranges();
   rebuild_requested_ = false;
   ++rebuilds_;
 }
 
+// The particle ranges of the sweeps: contiguous, cut where the cumulative pass cost (1 per
+// particle + 1 per pair entry + 2 per wall entry: the contact pass's work) reaches each
+// range's share of the total (equal shares, or those rebalance_ranges measured).
+void World::partition_ranges() {
+  const std::size_t n = p_.size();
+  const auto nt = static_cast<std::size_t>(threads_);
+  if (range_share_.size() != nt) range_share_.assign(nt, 1.0 / static_cast<double>(nt));
+  pass_begin_.assign(nt + 1, static_cast<std::uint32_t>(n));
+  pass_begin_[0] = 0;
+  range_cost_.assign(nt, 0.0);
+  const double total = total_pass_cost();
+  double acc = 0.0, cut = total * range_share_[0];
+  std::size_t t = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    while (t + 1 < nt && acc >= cut) {
+      pass_begin_[++t] = static_cast<std::uint32_t>(i);
+      cut += total * range_share_[t];
+    }
+    const double c = pass_cost(i);
+    acc += c;
+    range_cost_[t] += c;
+  }
+  build_ghost_lists();
+}
+
+// Measured balance (WorldConfig::balance): the shares from each range's measured speed over
+// the last interval (dem/range_balance.hpp); true when they changed.
+bool World::rebalance_ranges() {
+  const bool changed =
+      measured_range_shares(range_share_, balance_cost_, balance_time_, range_share_);
+  std::fill(balance_time_.begin(), balance_time_.end(), 0.0);
+  std::fill(balance_cost_.begin(), balance_cost_.end(), 0.0);
+  balance_steps_ = 0;
+  if (changed) ++rebalances_;
+  return changed;
+}
+
 void World::build_ghost_lists() {
+  const auto n = static_cast<std::uint32_t>(p_.size());
   ghost_.resize(static_cast<std::size_t>(threads_));
+  load_j_.resize(threads_ > 1 ? pairs_.entries() : 0);
 #pragma omp parallel for num_threads(threads_) schedule(static, 1)
   for (int b = 0; b < threads_; ++b) {
     auto& gl = ghost_[static_cast<std::size_t>(b)];
@@ -128,27 +155,41 @@ void World::build_ghost_lists() {
       }
     std::sort(gl.begin(), gl.end());
     gl.erase(std::unique(gl.begin(), gl.end()), gl.end());
+    if (threads_ == 1) continue;
+    for (std::uint32_t e = pairs_.offset[lo]; e < pairs_.offset[hi]; ++e) {
+      const std::uint32_t j = pairs_.j[e];
+      load_j_[e] = j >= lo && j < hi
+                       ? j
+                       : n + static_cast<std::uint32_t>(std::lower_bound(gl.begin(), gl.end(), j) -
+                                                        gl.begin());
+    }
+  }
+  // each buffer: the particles, then its range's ghost tail (cleared by the pass that fills it)
+  for (int b = 0; b < threads_; ++b) {
+    const std::size_t size = p_.size() + ghost_[static_cast<std::size_t>(b)].size();
+    buffers_.force[static_cast<std::size_t>(b)].resize(size, Vec3::Zero());
+    buffers_.torque[static_cast<std::size_t>(b)].resize(size, Vec3::Zero());
   }
 }
 
-// Range r takes over the loads the other ranges' passes wrote for its particles, in range order
-// (deterministic), and clears them there. Called after every range's pass has finished.
+// Range r adds the loads the other ranges' passes wrote for its particles (their ghost tails,
+// read front to back) to its own buffer, in range order (deterministic). Called after every
+// range's pass has finished.
 void World::pull_ghost_loads(int r) {
   const auto lo = static_cast<std::uint32_t>(range_begin(r));
   const auto hi = static_cast<std::uint32_t>(range_begin(r + 1));
+  const std::size_t n = p_.size();
   Vec3* const F = buffers_.force[static_cast<std::size_t>(r)].data();
   Vec3* const T = buffers_.torque[static_cast<std::size_t>(r)].data();
   for (int b = 0; b < threads_; ++b) {
     if (b == r) continue;
     const auto& gl = ghost_[static_cast<std::size_t>(b)];
-    Vec3* const Fb = buffers_.force[static_cast<std::size_t>(b)].data();
-    Vec3* const Tb = buffers_.torque[static_cast<std::size_t>(b)].data();
-    for (auto it = std::lower_bound(gl.begin(), gl.end(), lo); it != gl.end() && *it < hi; ++it) {
-      const std::uint32_t k = *it;
-      F[k] += Fb[k];
-      T[k] += Tb[k];
-      Fb[k].setZero();
-      Tb[k].setZero();
+    const Vec3* const Fb = buffers_.force[static_cast<std::size_t>(b)].data() + n;
+    const Vec3* const Tb = buffers_.torque[static_cast<std::size_t>(b)].data() + n;
+    auto s = static_cast<std::size_t>(std::lower_bound(gl.begin(), gl.end(), lo) - gl.begin());
+    for (; s < gl.size() && gl[s] < hi; ++s) {
+      F[gl[s]] += Fb[s];
+      T[gl[s]] += Tb[s];
     }
   }
 }

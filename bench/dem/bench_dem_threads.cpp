@@ -5,7 +5,7 @@
 // The ratio of the per-block minima over --rounds repetitions of the whole sequence is the
 // speed-up of a quiet machine; the ratio of the sums is that of this run.
 //
-//   bench_dem_threads [--threads N] [--steps S] [--block B] [--rounds R] [--rotor] [--pin auto|on|off]
+//   bench_dem_threads [--threads N] [--steps S] [--block B] [--rounds R] [--rotor] [--pin auto|on|off] [--balance cost|measured]
 //
 // The N threads are bound to CPUs as `thixodem bench dem --pin-threads` does (default auto:
 // when N fills the usable CPUs); the one-thread world then runs on thread 0's CPU.
@@ -30,6 +30,7 @@ int main(int argc, char** argv) {
   long long steps = 20000, block = 1000;
   StandardScene s;
   ThreadPinning pin = ThreadPinning::automatic;
+  RangeBalance balance = RangeBalance::measured;
   for (int a = 1; a < argc; ++a) {
     const std::string arg = argv[a];
     const char* v = a + 1 < argc ? argv[a + 1] : nullptr;
@@ -38,7 +39,7 @@ int main(int argc, char** argv) {
       continue;
     }
     if (!v) {
-      std::fprintf(stderr, "usage: bench_dem_threads [--threads N] [--steps S] [--block B] [--rounds R] [--rotor] [--pin auto|on|off]\n");
+      std::fprintf(stderr, "usage: bench_dem_threads [--threads N] [--steps S] [--block B] [--rounds R] [--rotor] [--pin auto|on|off] [--balance cost|measured]\n");
       return 2;
     }
     ++a;
@@ -47,6 +48,7 @@ int main(int argc, char** argv) {
     else if (arg == "--block") block = std::atoll(v);
     else if (arg == "--rounds") rounds = std::atoi(v);
     else if (arg == "--pin") pin = parse_thread_pinning(v);
+    else if (arg == "--balance") balance = parse_range_balance(v);
     else {
       std::fprintf(stderr, "unknown option %s\n", arg.c_str());
       return 2;
@@ -59,7 +61,9 @@ int main(int argc, char** argv) {
   using clock = std::chrono::steady_clock;
   for (int r = 0; r < rounds; ++r) {
     World w1(standard_config(s, 1), s.contact, s.contact);
-    World wN(standard_config(s, threads), s.contact, s.contact);
+    WorldConfig config_N = standard_config(s, threads);
+    config_N.balance = balance;
+    World wN(config_N, s.contact, s.contact);
     populate_standard_world(w1, s);
     populate_standard_world(wN, s);
     w1.initialize();
@@ -89,6 +93,10 @@ int main(int argc, char** argv) {
                   r + 1, w->threads(), pt.stepping_s, pt.integrate_s, pt.neighbor_s, pt.contact_s,
                   pt.other_s());
     }
+    std::printf("round %d, %d threads, balance %s: %llu rebalances, final shares", r + 1, threads,
+                to_string(balance), static_cast<unsigned long long>(wN.rebalance_count()));
+    for (const double share : wN.range_shares()) std::printf(" %.3f", share);
+    std::printf("\n");
   }
   std::printf("block_end_step  t1_min_s  t%d_min_s  speedup_min  speedup_sum\n", threads);
   double f1 = 0, fN = 0, s1 = 0, sN = 0, a1 = 0, aN = 0;

@@ -154,6 +154,7 @@ inline WorldConfig pile_config(int threads) {
   c.skin_m = 5e-4;
   c.threads = threads;
   c.reorder_interval_steps = 100;  // renumber often: exercises on_reorder
+  c.balance = thixodem::dem::RangeBalance::cost;  // repeats bit-identical on any thread count (the replay tests)
   return c;
 }
 

@@ -22,13 +22,15 @@ inline double mass_of(double r, double rho = rho_s1) {
   return rho * 4.0 / 3.0 * pi * r * r * r;
 }
 
-// No gravity, explicit domain, one thread unless asked.
+// No gravity, explicit domain, one thread unless asked; the cost balance of the thread ranges
+// (the determinism tests compare repeated multi-thread runs bit for bit).
 inline WorldConfig quiet_config(double dt, Vec3 lo = Vec3::Constant(-0.1), Vec3 hi = Vec3::Constant(0.1),
                                 int threads = 1) {
   WorldConfig c;
   c.gravity = Vec3::Zero();
   c.dt_s = dt;
   c.threads = threads;
+  c.balance = thixodem::dem::RangeBalance::cost;
   c.domain_min = lo;
   c.domain_max = hi;
   return c;

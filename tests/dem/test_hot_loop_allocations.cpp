@@ -42,7 +42,11 @@ AllocationCount count_allocations(bool rotor, int threads) {
   StandardScene s;
   s.particles = 400;
   s.rotor = rotor;
-  World w(standard_config(s, threads), s.contact, s.contact);
+  WorldConfig config = standard_config(s, threads);
+  // the cost balance: a measured one repartitions when the timings say so, and a repartition
+  // may grow a ghost list (as a rebuild may grow a list row)
+  config.balance = RangeBalance::cost;
+  World w(config, s.contact, s.contact);
   populate_standard_world(w, s);
   w.initialize();
   w.advance(2500);  // the fall: lists grow to their working size

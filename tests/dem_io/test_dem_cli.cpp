@@ -122,6 +122,28 @@ TEST_CASE("bench dem --pin-threads says what it did and refuses an unknown word 
   CHECK(bad.err.find("--pin-threads") != std::string::npos);
 }
 
+TEST_CASE("bench dem --balance reports the thread shares and refuses an unknown word with status 2") {
+  const fs::path d = scratch("cli_bench_balance");
+  for (const std::string balance : {"measured", "cost"}) {
+    INFO(balance);
+    // 300 steps: three measured intervals of 100 steps
+    const nlohmann::json j = bench_json("--steps 300 --threads 2 --balance " + balance, d);
+    CHECK(j["balance"] == balance);
+    const auto shares = j["range_shares"].get<std::vector<double>>();
+    REQUIRE(shares.size() == 2);
+    CHECK(shares[0] + shares[1] == Approx(1.0).epsilon(1e-12));
+    CHECK(shares[0] > 0.0);
+    CHECK(shares[1] > 0.0);
+    if (balance == "cost") {
+      CHECK(j["rebalances"] == 0);
+      CHECK(shares[0] == 0.5);
+    }
+  }
+  const Run bad = run_thixodem("bench dem --json --steps 2 --balance fastest", d);
+  CHECK(bad.status == 2);
+  CHECK(bad.err.find("--balance") != std::string::npos);
+}
+
 TEST_CASE("bench dem --write-lammps-data writes the standard packing for the peers") {
   const fs::path d = scratch("cli_lammps_data");
   const Run r = run_thixodem("bench dem --write-lammps-data packing.data", d);

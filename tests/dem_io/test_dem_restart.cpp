@@ -43,7 +43,7 @@ snapshot_interval_s = 1e-3
 timeseries_interval_s = 2e-4
 reorder_interval_steps = 30
 seed = )" + std::to_string(seed) + R"(
-
+thread_balance = "cost"  # so that a restart reproduces the uninterrupted run bit for bit
 [output]
 checkpoint_interval_s = 1e-3
 

@@ -86,8 +86,11 @@ rpm = 120
   return s;
 }
 
+// the cost balance: a restored multi-thread run can only continue bit for bit with ranges
+// that do not depend on timings
 std::unique_ptr<World> build(const std::string& text, int threads) {
-  const auto scene = thixodem::io::parse_dem_scene(text, "checkpoint.toml");
+  auto scene = thixodem::io::parse_dem_scene(text, "checkpoint.toml");
+  scene.config.balance = thixodem::dem::RangeBalance::cost;
   return thixodem::io::build_dem_world(scene, threads);
 }
 

@@ -128,10 +128,12 @@ void dense_packing(World& w) {
   w.add_wall_set(box);
 }
 
-WorldConfig dense_config(int threads) {
+WorldConfig dense_config(int threads,
+                         thixodem::dem::RangeBalance balance = thixodem::dem::RangeBalance::cost) {
   WorldConfig c;
   c.threads = threads;
   c.reorder_interval_steps = 50;
+  c.balance = balance;  // cost: a pure function of the input for a given thread count
   return c;
 }
 
