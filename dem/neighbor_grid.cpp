@@ -1,4 +1,5 @@
 #include "dem/neighbor_grid.hpp"
+#include "dem/thread_local_buffer.hpp"
 
 #include <omp.h>
 
@@ -99,8 +100,8 @@ void build_pair_list(const Particles& p, const CellGrid& grid, double skin, cons
     const int t = omp_get_thread_num();
     const int nth = omp_get_num_threads();
     for (int r = t; r < nt; r += nth) {
-      std::vector<std::uint32_t>& buf = scratch.per_thread[static_cast<std::size_t>(r)];
-      buf.clear();
+      ThreadLocalBuffer<std::uint32_t> local(scratch.per_thread[static_cast<std::size_t>(r)]);
+      std::vector<std::uint32_t>& buf = local.get();
       std::size_t b, e;
       thread_range(n, r, nt, b, e);
       for (std::size_t i = b; i < e; ++i) {
@@ -249,8 +250,8 @@ void build_wall_list(const Particles& p, const std::vector<WallElementWorld>& el
     const int t = omp_get_thread_num();
     const int nth = omp_get_num_threads();
     for (int r = t; r < nt; r += nth) {
-      std::vector<std::uint32_t>& buf = scratch.per_thread[static_cast<std::size_t>(r)];
-      buf.clear();
+      ThreadLocalBuffer<std::uint32_t> local(scratch.per_thread[static_cast<std::size_t>(r)]);
+      std::vector<std::uint32_t>& buf = local.get();
       std::size_t b, e;
       thread_range(n, r, nt, b, e);
       for (std::size_t i = b; i < e; ++i) {

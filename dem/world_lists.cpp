@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "dem/range_balance.hpp"
+#include "dem/thread_local_buffer.hpp"
 #include "dem/world.hpp"
 #include "dem/message_format.hpp"
 
@@ -141,11 +142,18 @@ bool World::rebalance_ranges() {
 void World::build_ghost_lists() {
   const auto n = static_cast<std::uint32_t>(p_.size());
   ghost_.resize(static_cast<std::size_t>(threads_));
-  load_j_.resize(threads_ > 1 ? pairs_.entries() : 0);
+  if (threads_ == 1) {  // one range: no partner outside it
+    ghost_[0].clear();
+    load_j_.clear();
+    buffers_.force[0].resize(p_.size(), Vec3::Zero());
+    buffers_.torque[0].resize(p_.size(), Vec3::Zero());
+    return;
+  }
+  load_j_.resize(pairs_.entries());
 #pragma omp parallel for num_threads(threads_) schedule(static, 1)
   for (int b = 0; b < threads_; ++b) {
-    auto& gl = ghost_[static_cast<std::size_t>(b)];
-    gl.clear();
+    ThreadLocalBuffer<std::uint32_t> local(ghost_[static_cast<std::size_t>(b)]);
+    std::vector<std::uint32_t>& gl = local.get();
     const auto lo = static_cast<std::uint32_t>(range_begin(b));
     const auto hi = static_cast<std::uint32_t>(range_begin(b + 1));
     for (std::uint32_t i = lo; i < hi; ++i)
@@ -155,7 +163,6 @@ void World::build_ghost_lists() {
       }
     std::sort(gl.begin(), gl.end());
     gl.erase(std::unique(gl.begin(), gl.end()), gl.end());
-    if (threads_ == 1) continue;
     for (std::uint32_t e = pairs_.offset[lo]; e < pairs_.offset[hi]; ++e) {
       const std::uint32_t j = pairs_.j[e];
       load_j_[e] = j >= lo && j < hi

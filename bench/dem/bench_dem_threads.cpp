@@ -1,16 +1,24 @@
 // bench_dem_threads: the 1 → N thread speed-up of the standard scene (dem/standard_scenes.hpp),
-// measured so that a shared, noisy machine still gives a fair ratio: one world per thread count
-// in one process, advanced in alternating blocks of the same steps (the worlds follow the same
-// trajectory to rounding, so block k costs the same work in each), each block timed on its own.
-// The ratio of the per-block minima over --rounds repetitions of the whole sequence is the
-// speed-up of a quiet machine; the ratio of the sums is that of this run.
+// measured so that a shared, noisy machine still gives a fair ratio: several worlds in one
+// process, advanced in turn in blocks of the same steps (the worlds follow the same trajectory
+// to rounding, so block k costs the same work in each), each block timed on its own. The ratio
+// of the per-block minima over --rounds repetitions of the whole sequence is the speed-up of a
+// quiet machine; the ratio of the sums is that of this run.
 //
-//   bench_dem_threads [--threads N] [--steps S] [--block B] [--rounds R] [--rotor] [--pin auto|on|off] [--balance cost|measured]
+//   bench_dem_threads [--threads N] [--steps S] [--block B] [--rounds R] [--rotor]
+//                     [--pin auto|on|off] [--balance cost|measured|both]
 //
-// The N threads are bound to CPUs as `thixodem bench dem --pin-threads` does (default auto:
-// when N fills the usable CPUs); the one-thread world then runs on thread 0's CPU.
-// Prints one table row per block (steps, 1-thread s, N-thread s, ratio) and the totals of the
-// fall (the first 4000 steps) and of the settled bed.
+// The worlds: one thread on thread 0's CPU (the reference of the speed-up), N threads with the
+// chosen balance of their ranges (both: one world each, cost and measured), and — when the N
+// threads are bound to CPUs — one thread on each of the other N − 1 CPUs: the virtual CPUs of a
+// shared host are often not equally fast (on the benchmark machine one ran 1.4× slower than
+// the other for minutes), and then N threads can at best reach Σ_c speed_c / speed_0, the
+// machine's "capacity". Prints one table row per block and, for the fall (the first 4000
+// steps) and the settled bed, each N-thread world's speed-up and its efficiency against that
+// capacity.
+#include <pthread.h>
+#include <sched.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -25,12 +33,33 @@
 
 using namespace thixodem::dem;
 
+namespace {
+
+struct Runner {
+  std::string name;
+  std::unique_ptr<World> world;
+  int cpu = -1;  // one-thread worlds on another CPU: the calling thread moves there for its blocks
+  std::vector<double> best, sum;
+};
+
+bool bind_calling_thread(int cpu) {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  CPU_SET(cpu, &set);
+  return pthread_setaffinity_np(pthread_self(), sizeof set, &set) == 0;
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   int threads = 2, rounds = 1;
   long long steps = 20000, block = 1000;
   StandardScene s;
   ThreadPinning pin = ThreadPinning::automatic;
-  RangeBalance balance = RangeBalance::measured;
+  std::string balance = "measured";
+  const char* usage =
+      "usage: bench_dem_threads [--threads N] [--steps S] [--block B] [--rounds R] [--rotor] "
+      "[--pin auto|on|off] [--balance cost|measured|both]\n";
   for (int a = 1; a < argc; ++a) {
     const std::string arg = argv[a];
     const char* v = a + 1 < argc ? argv[a + 1] : nullptr;
@@ -39,7 +68,7 @@ int main(int argc, char** argv) {
       continue;
     }
     if (!v) {
-      std::fprintf(stderr, "usage: bench_dem_threads [--threads N] [--steps S] [--block B] [--rounds R] [--rotor] [--pin auto|on|off] [--balance cost|measured]\n");
+      std::fputs(usage, stderr);
       return 2;
     }
     ++a;
@@ -48,71 +77,118 @@ int main(int argc, char** argv) {
     else if (arg == "--block") block = std::atoll(v);
     else if (arg == "--rounds") rounds = std::atoi(v);
     else if (arg == "--pin") pin = parse_thread_pinning(v);
-    else if (arg == "--balance") balance = parse_range_balance(v);
+    else if (arg == "--balance" && (std::string(v) == "both" || std::string(v) == "cost" ||
+                                    std::string(v) == "measured"))
+      balance = v;
     else {
-      std::fprintf(stderr, "unknown option %s\n", arg.c_str());
+      std::fprintf(stderr, "unknown option or value: %s %s\n%s", arg.c_str(), v, usage);
       return 2;
     }
   }
-  std::printf("%s\n", pin_openmp_threads(threads, pin).detail.c_str());
+  const PinningReport pinning = pin_openmp_threads(threads, pin);
+  std::printf("%s\n", pinning.detail.c_str());
+  std::vector<RangeBalance> balances;
+  if (balance != "measured") balances.push_back(RangeBalance::cost);
+  if (balance != "cost") balances.push_back(RangeBalance::measured);
   const auto n_blocks = static_cast<std::size_t>((steps + block - 1) / block);
-  std::vector<double> best1(n_blocks, std::numeric_limits<double>::infinity()), bestN = best1;
-  std::vector<double> sum1(n_blocks, 0.0), sumN(n_blocks, 0.0);
   using clock = std::chrono::steady_clock;
+  std::vector<Runner> runners;
   for (int r = 0; r < rounds; ++r) {
-    World w1(standard_config(s, 1), s.contact, s.contact);
-    WorldConfig config_N = standard_config(s, threads);
-    config_N.balance = balance;
-    World wN(config_N, s.contact, s.contact);
-    populate_standard_world(w1, s);
-    populate_standard_world(wN, s);
-    w1.initialize();
-    wN.initialize();
+    // the worlds of this round (set up afresh: every round starts from the loose packing)
+    std::vector<Runner> round;
+    auto add = [&](std::string name, WorldConfig c, int cpu) {
+      Runner q;
+      q.name = std::move(name);
+      q.world = std::make_unique<World>(c, s.contact, s.contact);
+      q.cpu = cpu;
+      populate_standard_world(*q.world, s);
+      q.world->initialize();
+      round.push_back(std::move(q));
+    };
+    add("1 thread, CPU " + (pinning.pinned ? std::to_string(pinning.cpus[0]) : std::string("any")),
+        standard_config(s, 1), -1);
+    for (const RangeBalance b : balances) {
+      WorldConfig c = standard_config(s, threads);
+      c.balance = b;
+      add(std::to_string(threads) + " threads, " + to_string(b), c, -1);
+    }
+    if (pinning.pinned)
+      for (std::size_t t = 1; t < pinning.cpus.size(); ++t)
+        add("1 thread, CPU " + std::to_string(pinning.cpus[t]), standard_config(s, 1),
+            pinning.cpus[t]);
+    if (runners.empty())
+      for (const Runner& q : round) {
+        Runner keep;
+        keep.name = q.name;
+        keep.cpu = q.cpu;
+        keep.best.assign(n_blocks, std::numeric_limits<double>::infinity());
+        keep.sum.assign(n_blocks, 0.0);
+        runners.push_back(std::move(keep));
+      }
     long long done = 0;
     for (std::size_t b = 0; b < n_blocks; ++b) {
       const auto k = static_cast<std::uint64_t>(std::min(block, steps - done));
-      // alternate which world goes first, so a slow spell hits both
-      World* order[2] = {&w1, &wN};
-      if (b % 2) std::swap(order[0], order[1]);
-      double t[2];
-      for (int q = 0; q < 2; ++q) {
+      // rotate which world goes first, so a slow spell does not always hit the same one
+      for (std::size_t q0 = 0; q0 < round.size(); ++q0) {
+        const std::size_t q = (q0 + b) % round.size();
+        Runner& run = round[q];
+        if (run.cpu >= 0) bind_calling_thread(run.cpu);
         const auto t0 = clock::now();
-        order[q]->advance(k);
-        t[q] = std::chrono::duration<double>(clock::now() - t0).count();
+        run.world->advance(k);
+        const double t = std::chrono::duration<double>(clock::now() - t0).count();
+        if (run.cpu >= 0) bind_calling_thread(pinning.cpus[0]);
+        runners[q].best[b] = std::min(runners[q].best[b], t);
+        runners[q].sum[b] += t;
       }
-      const double t1 = b % 2 ? t[1] : t[0], tN = b % 2 ? t[0] : t[1];
-      best1[b] = std::min(best1[b], t1);
-      bestN[b] = std::min(bestN[b], tN);
-      sum1[b] += t1;
-      sumN[b] += tN;
       done += static_cast<long long>(k);
     }
-    for (const World* w : {&w1, &wN}) {
-      const PhaseTimes& pt = w->phase_times();
-      std::printf("round %d, %d thread(s): stepping %.3f s = integrate %.3f + neighbor %.3f + contact %.3f + other %.3f\n",
-                  r + 1, w->threads(), pt.stepping_s, pt.integrate_s, pt.neighbor_s, pt.contact_s,
-                  pt.other_s());
+    for (const Runner& q : round) {
+      const PhaseTimes& pt = q.world->phase_times();
+      std::printf("round %d, %-22s stepping %.3f s = integrate %.3f + neighbor %.3f + contact %.3f + other %.3f",
+                  r + 1, (q.name + ":").c_str(), pt.stepping_s, pt.integrate_s, pt.neighbor_s,
+                  pt.contact_s, pt.other_s());
+      if (q.world->threads() > 1) {
+        std::printf("; %llu rebalances, shares", static_cast<unsigned long long>(q.world->rebalance_count()));
+        for (const double share : q.world->range_shares()) std::printf(" %.3f", share);
+      }
+      std::printf("\n");
     }
-    std::printf("round %d, %d threads, balance %s: %llu rebalances, final shares", r + 1, threads,
-                to_string(balance), static_cast<unsigned long long>(wN.rebalance_count()));
-    for (const double share : wN.range_shares()) std::printf(" %.3f", share);
-    std::printf("\n");
   }
-  std::printf("block_end_step  t1_min_s  t%d_min_s  speedup_min  speedup_sum\n", threads);
-  double f1 = 0, fN = 0, s1 = 0, sN = 0, a1 = 0, aN = 0;
+  std::printf("block_end_step");
+  for (const Runner& q : runners) std::printf("  %s [s]", q.name.c_str());
+  std::printf("   (minima over rounds)\n");
   long long done = 0;
+  const std::size_t n_multi = balances.size();
+  std::vector<double> fall(runners.size(), 0.0), settled(runners.size(), 0.0), all_sums(runners.size(), 0.0);
   for (std::size_t b = 0; b < n_blocks; ++b) {
     done = std::min(steps, done + block);
-    std::printf("%14lld  %8.4f  %8.4f  %11.3f  %11.3f\n", done, best1[b], bestN[b], best1[b] / bestN[b],
-                sum1[b] / sumN[b]);
-    (done <= 4000 ? f1 : s1) += best1[b];
-    (done <= 4000 ? fN : sN) += bestN[b];
-    a1 += sum1[b];
-    aN += sumN[b];
+    std::printf("%14lld", done);
+    for (std::size_t q = 0; q < runners.size(); ++q) {
+      std::printf("  %8.4f", runners[q].best[b]);
+      (done <= 4000 ? fall : settled)[q] += runners[q].best[b];
+      all_sums[q] += runners[q].sum[b];
+    }
+    std::printf("\n");
   }
-  std::printf("fall (to step 4000): %.3f s vs %.3f s: %.3fx\n", f1, fN, fN > 0 ? f1 / fN : 0.0);
-  std::printf("settled bed:         %.3f s vs %.3f s: %.3fx\n", s1, sN, sN > 0 ? s1 / sN : 0.0);
-  std::printf("whole run (minima):  %.3f s vs %.3f s: %.3fx; (sums over rounds): %.3fx\n", f1 + s1,
-              fN + sN, (f1 + s1) / (fN + sN), a1 / aN);
+  // capacity: N one-thread worlds, one per CPU, would do Σ_c 1/t_c of the work per second
+  auto report = [&](const char* what, const std::vector<double>& t) {
+    if (!(t[0] > 0.0)) return;
+    double capacity = 1.0;  // in units of CPU 0's speed
+    for (std::size_t q = 1 + n_multi; q < runners.size(); ++q) capacity += t[0] / t[q];
+    std::printf("%-20s", what);
+    for (std::size_t m = 1; m <= n_multi; ++m) {
+      const double speedup = t[0] / t[m];
+      std::printf("  %s: %.3fx", runners[m].name.c_str(), speedup);
+      if (runners.size() > 1 + n_multi) std::printf(" = %.0f %% of capacity", 100.0 * speedup / capacity);
+    }
+    if (runners.size() > 1 + n_multi) std::printf("; capacity %.3fx (one-thread speed of each CPU)", capacity);
+    std::printf("\n");
+  };
+  report("fall (to step 4000):", fall);
+  report("settled bed:", settled);
+  std::vector<double> whole(runners.size());
+  for (std::size_t q = 0; q < runners.size(); ++q) whole[q] = fall[q] + settled[q];
+  report("whole run (minima):", whole);
+  report("whole run (sums):", all_sums);
   return 0;
 }
