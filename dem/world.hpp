@@ -282,7 +282,10 @@ class World {
     std::vector<std::uint32_t> wall_count;
     std::vector<std::uint32_t> candidates, candidate_owner;
     std::vector<double> geometry;
+    std::vector<std::uint32_t> ghost_slot;     // build_ghost_lists: slot of each ghost, else kNoSlot
+    std::vector<std::uint32_t> cross_entries;  // build_ghost_lists: entries with a ghost partner
   };
+  static constexpr std::uint32_t kNoSlot = 0xFFFFFFFFU;
   std::vector<ThreadScratch> thread_;
   TimeStepInfo dt_;
   PhaseTimes times_;

@@ -154,22 +154,29 @@ void World::build_ghost_lists() {
   for (int b = 0; b < threads_; ++b) {
     ThreadLocalBuffer<std::uint32_t> local(ghost_[static_cast<std::size_t>(b)]);
     std::vector<std::uint32_t>& gl = local.get();
+    ThreadScratch& ts = thread_[static_cast<std::size_t>(b)];
+    ThreadLocalBuffer<std::uint32_t> local_cross(ts.cross_entries);
+    std::vector<std::uint32_t>& cross = local_cross.get();
+    std::vector<std::uint32_t>& slot = ts.ghost_slot;  // kNoSlot except while this runs
+    slot.resize(n, kNoSlot);
     const auto lo = static_cast<std::uint32_t>(range_begin(b));
     const auto hi = static_cast<std::uint32_t>(range_begin(b + 1));
-    for (std::uint32_t i = lo; i < hi; ++i)
-      for (std::uint32_t e = pairs_.offset[i]; e < pairs_.offset[i + 1]; ++e) {
-        const std::uint32_t j = pairs_.j[e];
-        if (j < lo || j >= hi) gl.push_back(j);
-      }
-    std::sort(gl.begin(), gl.end());
-    gl.erase(std::unique(gl.begin(), gl.end()), gl.end());
+    // one sweep over the range's entries: own partners keep their index, the others are
+    // collected (each once) and their entries remembered
     for (std::uint32_t e = pairs_.offset[lo]; e < pairs_.offset[hi]; ++e) {
       const std::uint32_t j = pairs_.j[e];
-      load_j_[e] = j >= lo && j < hi
-                       ? j
-                       : n + static_cast<std::uint32_t>(std::lower_bound(gl.begin(), gl.end(), j) -
-                                                        gl.begin());
+      load_j_[e] = j;
+      if (j >= lo && j < hi) continue;
+      cross.push_back(e);
+      if (slot[j] == kNoSlot) {
+        slot[j] = 0;
+        gl.push_back(j);
+      }
     }
+    std::sort(gl.begin(), gl.end());  // slots in index order: the owner's pull reads them in order
+    for (std::size_t k = 0; k < gl.size(); ++k) slot[gl[k]] = static_cast<std::uint32_t>(k);
+    for (const std::uint32_t e : cross) load_j_[e] = n + slot[pairs_.j[e]];
+    for (const std::uint32_t j : gl) slot[j] = kNoSlot;
   }
   // each buffer: the particles, then its range's ghost tail (cleared by the pass that fills it)
   for (int b = 0; b < threads_; ++b) {
