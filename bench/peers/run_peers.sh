@@ -106,7 +106,7 @@ print(atoms * n / t, 1e3 * float(z.group(1)) if z else nan, float(tq.group(1)) i
 
 echo "DEM benchmark, $steps steps, same packing everywhere; machine: $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg)"
 awk '{ exit !($1 >= 1.5) }' /proc/loadavg && echo "warning: load average >= 1.5: other work competes for the cores, the figures are not comparable with quiet runs" >&2
-echo "thixodem: $("$thixodem" --version)"
+echo "thixodem: $("$thixodem" --version); threads bound to CPUs when they fill them, thread balance measured (the defaults)"
 echo "particle-steps/s of the stepping loop; x = thixodem / peer; top z = top particle centre at the end;"
 echo "T(1 s) = torque on the rotor about z at t = 1 s (N m), thixodem / LAMMPS / LIGGGHTS"
 printf "%-7s %-7s %12s %12s %12s %9s %10s   %-26s %s\n" scene workers thixodem LAMMPS LIGGGHTS "x LAMMPS" "x LIGGGHTS" "top z [mm]" "T(1 s) [N m]"
