@@ -678,7 +678,7 @@ void World::middle_of_step() {
   // the measured balance: new shares every balance_interval_steps, applied by the rebuild if
   // one is due anyway, else by a new partition of the current lists
   const bool reshare = threads_ > 1 && config_.balance == RangeBalance::measured &&
-                       ++balance_steps_ > config_.balance_interval_steps && rebalance_ranges();
+                       ++balance_steps_ >= config_.balance_interval_steps && rebalance_ranges();
   if (rebuild_requested_ || 2.0 * max_disp_ >= skin_ || max_disp_ + wall_disp >= skin_) {
     PhaseClock c(times_.neighbor_s);
     rebuild_lists(true);

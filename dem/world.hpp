@@ -50,6 +50,7 @@ struct WorldConfig {
   // rounding). One thread: no ranges to balance.
   RangeBalance balance = RangeBalance::measured;
   std::uint64_t balance_interval_steps = 100;
+  double balance_min_move = 0.002;  // new shares that move none by this much keep the partition
   double overlap_tolerance = 1e-3;  // initial overlap allowed, as a fraction of the smaller radius
   std::optional<Vec3> domain_min;   // box of the cell grid; default: walls + particles + margin
   std::optional<Vec3> domain_max;

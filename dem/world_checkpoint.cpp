@@ -231,6 +231,9 @@ void World::restore(const WorldCheckpoint& c) {
   max_disp_ = 0.0;  // recomputed by the next drift
 
   range_share_.assign(static_cast<std::size_t>(threads_), 1.0 / threads_);
+  std::fill(balance_cost_.begin(), balance_cost_.end(), 0.0);  // nothing measured on these ranges yet
+  std::fill(balance_time_.begin(), balance_time_.end(), 0.0);
+  balance_steps_ = 0;
   if (c.threads == threads_ && c.pass_begin.size() == static_cast<std::size_t>(threads_) + 1) {
     pass_begin_ = c.pass_begin;  // the same summation order as the run that wrote it
     // the cost balance cuts every later partition at equal shares again; a measured one goes

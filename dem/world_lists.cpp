@@ -131,7 +131,8 @@ void World::partition_ranges() {
 // the last interval (dem/range_balance.hpp); true when they changed.
 bool World::rebalance_ranges() {
   const bool changed =
-      measured_range_shares(range_share_, balance_cost_, balance_time_, range_share_);
+      measured_range_shares(range_share_, balance_cost_, balance_time_, range_share_,
+                            config_.balance_min_move);
   std::fill(balance_time_.begin(), balance_time_.end(), 0.0);
   std::fill(balance_cost_.begin(), balance_cost_.end(), 0.0);
   balance_steps_ = 0;

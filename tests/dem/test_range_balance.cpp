@@ -57,13 +57,16 @@ TEST_CASE("measured shares: no estimate without cost or time, no change below mi
 
 namespace {
 // The standard scene, small: 500 spheres in the beaker on the measured balance reconsidered at
-// every step, so that the ranges move between list rebuilds too.
+// every step and applied however little the shares move, so that the ranges move at every step
+// (two ranges' pass times never stand in exactly the ratio of their costs), between list
+// rebuilds too.
 std::unique_ptr<World> small_bed(int threads) {
   StandardScene s;
   s.particles = 500;
   WorldConfig c = standard_config(s, threads);
   c.balance = RangeBalance::measured;
   c.balance_interval_steps = 1;
+  c.balance_min_move = 0.0;
   auto w = std::make_unique<World>(c, s.contact, s.contact);
   populate_standard_world(*w, s);
   w->initialize();
@@ -102,7 +105,6 @@ TEST_CASE("measured balance: moving ranges compute the one-thread physics to rou
   const std::uint64_t rebuilds_before = two->rebuild_count();
   two->advance(300);
   INFO("rebalances " << two->rebalance_count() << ", rebuilds " << two->rebuild_count() - rebuilds_before);
-  // at every step the shares follow timings, which never agree to 0.4 % for 300 steps
   CHECK(two->rebalance_count() > two->rebuild_count() - rebuilds_before);  // between rebuilds too
   CHECK(one->rebalance_count() == 0);
   REQUIRE(two->range_shares().size() == 2);
