@@ -9,7 +9,8 @@
 // energies, contacts, maximum overlap, wall forces and torques). DIR/checkpoint.h5 holds the
 // whole state every checkpoint interval and at the end (io/dem_checkpoint.hpp); --restart
 // continues from one to the scene's end, rewriting the three files so that they are those of
-// the uninterrupted run (bit-identical for the same thread count).
+// the uninterrupted run (bit-identical for the same thread count with one thread or
+// --balance cost / thread_balance = "cost").
 //
 // Exit status: 0 done; 2 bad input (scene problem, including the engine's set-up refusals:
 // initial overlaps, particles outside their walls, dt above critical) before anything is

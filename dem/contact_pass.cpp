@@ -1,8 +1,11 @@
 // The contact pass: every listed particle pair and particle–wall candidate, once per step.
-// The hot loop of the engine. No allocation, no virtual call, no shared writes: thread t walks
-// the particle range pass_begin_[t] .. pass_begin_[t+1] (ranges balanced by list entries at
-// each rebuild) and scatters into force buffer t and wall accumulators t; World::reduce_sweep
-// adds the buffers in buffer order. A half list visits each pair once.
+// The hot loop of the engine. No allocation, no virtual call, no shared writes: range r
+// (pass_begin_[r] .. pass_begin_[r+1], cut by World::partition_ranges at each rebuild and, with
+// the measured balance, when the shares move) is walked by one thread (thread t takes ranges t,
+// t + threads, ...) and scatters into force buffer r (loads on partners outside the range into
+// its ghost tail) and wall accumulators r; after a barrier each range adds the ghost-tail loads
+// of its particles; World::reduce_sweep reads each particle's own buffer. A half list visits
+// each pair once.
 #include <omp.h>
 
 #include <algorithm>

@@ -32,8 +32,8 @@ class World;
 // Entries 0 .. N−1 are the particles'; a buffer may be longer (the World keeps its range's
 // ghost loads past the end): extensions write only particle entries.
 struct ForceBuffers {
-  std::vector<std::vector<Vec3>> force;   // [thread][particle], N
-  std::vector<std::vector<Vec3>> torque;  // [thread][particle], N·m about the particle centre
+  std::vector<std::vector<Vec3>> force;   // [thread][particle (+ ghost tail)], N
+  std::vector<std::vector<Vec3>> torque;  // [thread][particle (+ ghost tail)], N·m about the centre
   int threads() const { return static_cast<int>(force.size()); }
 };
 

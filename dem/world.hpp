@@ -7,10 +7,12 @@
 //              w.initialize();   // validates (SetupError), chooses Δt, builds lists
 //              w.advance(steps); // or step() one at a time; diagnostics between steps
 //
-// Threads: OpenMP over particles (config.threads, 0 = OMP default). The contact pass uses a half
-// neighbour list with one force buffer per thread reduced in thread order, so a run is
-// bit-identical for a fixed thread count and differs between thread counts only by the order
-// of floating-point sums (rounding).
+// Threads: OpenMP over contiguous particle ranges (config.threads, 0 = OMP default). The contact
+// pass uses a half neighbour list with one force buffer per range reduced in range order, so
+// runs differ between thread counts only by the order of floating-point sums (rounding), and a
+// run with the cost balance (config.balance) is bit-identical for a fixed thread count; the
+// default measured balance moves the ranges after the threads' timings, so its repeats agree to
+// rounding (docs/DEM.md §5).
 #include <cstdint>
 #include <optional>
 #include <span>
@@ -210,7 +212,8 @@ class World {
   // Everything the next step depends on, between steps (after initialize).
   WorldCheckpoint checkpoint() const;
   // Replaces the state by `c` (initialising first if needed): stepping on is bit-identical to
-  // the run that wrote it, for the same thread count. SetupError (nothing changed) when `c`
+  // the run that wrote it, for the same thread count (one thread, or the cost balance; a
+  // measured balance starts from the stored ranges and then follows the timings). SetupError (nothing changed) when `c`
   // does not fit this world (particle count, radii, wall sets, grid, inconsistent arrays).
   void restore(const WorldCheckpoint& c);
 

@@ -250,8 +250,8 @@ void World::restore(const WorldCheckpoint& c) {
   } else {
     partition_ranges();  // another thread count: equal shares over the restored lists
   }
-  // between steps the thread buffers are zero (the reduction clears them) and no fault is
-  // pending
+  // between steps the thread buffers' particle entries are zero (the reduction clears them; the
+  // ghost tails are cleared by the pass that fills them) and no fault is pending
   for (auto& b : buffers_.force) std::fill(b.begin(), b.end(), Vec3::Zero());
   for (auto& b : buffers_.torque) std::fill(b.begin(), b.end(), Vec3::Zero());
   for (auto& ts : thread_) {

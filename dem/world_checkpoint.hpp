@@ -24,11 +24,14 @@
 //    load, i.e. the order of the floating-point sums. Restored as they are when the thread count
 //    matches; recomputed from the restored lists (the same rule as a rebuild) otherwise, and then
 //    the continuation differs from the uninterrupted run by rounding only (as any change of the
-//    thread count does).
+//    thread count does). The measured balance's shares and its accumulated timings are not
+//    stored: restore derives the shares from the restored ranges and starts a new measurement
+//    (timings are not state: a measured run's continuation follows new ones anyway).
 // Not in it: the extensions' own state (bonds, clumps: dem/bond_network.hpp and
 // dem/clump_system.hpp have their own checkpoints, io/bonds_clumps_h5.hpp writes them; restore
 // them AFTER World::restore, which renumbers the particles as the checkpoint has them), scratch
-// buffers (empty between steps), timings.
+// buffers (empty between steps; the ghost tails of the force buffers are cleared by the pass
+// that fills them), timings.
 // Whoever adds a member to World that a step reads must add it here too (and to
 // io/dem_checkpoint.cpp's file layout): the restart tests compare against uninterrupted runs
 // and catch what those scenes exercise.

@@ -42,17 +42,41 @@ TEST_CASE("measured shares: repeated intervals converge to the speed ratio") {
   CHECK(shares[2] == Approx(1.0 / 6.0).margin(0.005));
 }
 
-TEST_CASE("measured shares: no estimate without cost or time, no change below min_move") {
+TEST_CASE("measured shares: no estimate at all, or no change below min_move, keeps the shares") {
   const std::array<double, 2> shares{0.5, 0.5};
   std::array<double, 2> next{-1.0, -1.0};
-  CHECK_FALSE(measured_range_shares(shares, std::array{1.0, 0.0}, std::array{1.0, 1.0}, next));
-  CHECK_FALSE(measured_range_shares(shares, std::array{1.0, 1.0}, std::array{0.0, 1.0}, next));
+  CHECK_FALSE(measured_range_shares(shares, std::array{0.0, 0.0}, std::array{1.0, 1.0}, next));
+  CHECK_FALSE(measured_range_shares(shares, std::array{1.0, 1.0}, std::array{0.0, 0.0}, next));
   // speeds 1 : 1.003 move a share by 0.00075 < 0.002
   CHECK_FALSE(measured_range_shares(shares, std::array{1.0, 1.003}, std::array{1.0, 1.0}, next));
   CHECK(next[0] == -1.0);  // untouched
   CHECK(measured_range_shares(shares, std::array{1.0, 1.003}, std::array{1.0, 1.0}, next, 1e-4));
   CHECK_FALSE(measured_range_shares(std::array{1.0}, std::array{1.0}, std::array{1.0},
                                     std::span<double>(next.data(), 1)));  // one range
+}
+
+TEST_CASE("measured shares: a range without an estimate counts as average and gets work back") {
+  // range 2 is empty (no cost, no time): it is given the mean speed of the others, 1.5
+  const std::array<double, 3> shares{0.45, 0.45, 0.10}, cost{1.0, 2.0, 0.0}, time_s{1.0, 1.0, 0.0};
+  std::array<double, 3> next{};
+  REQUIRE(measured_range_shares(shares, cost, time_s, next));
+  CHECK(next[0] == Approx(0.5 * 0.45 + 0.5 * 1.0 / 4.5).epsilon(1e-14));
+  CHECK(next[1] == Approx(0.5 * 0.45 + 0.5 * 2.0 / 4.5).epsilon(1e-14));
+  CHECK(next[2] == Approx(0.5 * 0.10 + 0.5 * 1.5 / 4.5).epsilon(1e-14));
+}
+
+TEST_CASE("measured shares: a stalled thread keeps a floor share") {
+  // one core 1000x slower, interval after interval: its share sinks to about 0.1 / n (the floor,
+  // then the renormalisation), not to zero
+  std::vector<double> shares{0.5, 0.5};
+  for (int k = 0; k < 60; ++k) {
+    const std::array<double, 2> cost{1000.0 * shares[0], 1000.0 * shares[1]};
+    const std::array<double, 2> time_s{cost[0] / 1000.0, cost[1] / 1.0};
+    if (!measured_range_shares(shares, cost, time_s, shares)) break;
+  }
+  CHECK(shares[1] > 0.9 * kMinRangeShareFraction / 2.0);
+  CHECK(shares[1] < 1.1 * kMinRangeShareFraction / 2.0);
+  CHECK(shares[0] + shares[1] == Approx(1.0).epsilon(1e-12));
 }
 
 namespace {
