@@ -41,6 +41,7 @@
 #include <string>
 
 #include "app/commands.hpp"
+#include "app/thread_options.hpp"
 #include "dem/standard_scenes.hpp"
 #include "dem/thread_affinity.hpp"
 #include "dem/world.hpp"
@@ -287,14 +288,8 @@ void add_bench_dem_command(CLI::App& bench, int& exit_code) {
              "dt 1e-4 s): particle-steps/s of the stepping loop");
   cmd->add_option("--threads", args->threads, "OpenMP threads (default 1; 0 = all cores)")
       ->check(CLI::Range(0, 64));
-  cmd->add_option("--pin-threads", args->pin_threads,
-                  "bind OpenMP thread t to the t-th usable CPU: auto (default: when the threads fill "
-                  "the usable CPUs), on, off; OMP_PROC_BIND / OMP_PLACES, when set, win")
-      ->check(CLI::IsMember({"auto", "on", "off"}));
-  cmd->add_option("--balance", args->balance,
-                  "how the particles are split between the threads: measured (default: each "
-                  "thread's share follows its measured speed) or cost (bit-identical repeats)")
-      ->check(CLI::IsMember({"cost", "measured"}));
+  add_pin_threads_option(*cmd, args->pin_threads);
+  add_balance_option(*cmd, args->balance, "default measured");
   cmd->add_option("--steps", args->steps, "time steps to time (default 20000 = 2 s of settling)")
       ->check(CLI::Range(1LL, 100000000LL));
   cmd->add_flag("--json", args->json,

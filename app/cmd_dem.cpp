@@ -33,6 +33,7 @@
 #include <string>
 
 #include "app/commands.hpp"
+#include "app/thread_options.hpp"
 #include "dem/thread_affinity.hpp"
 #include "dem/world.hpp"
 #include "dem/world_checkpoint.hpp"
@@ -307,15 +308,9 @@ void add_dem_command(CLI::App& root, int& exit_code) {
   cmd->add_option("--threads", args->threads,
                   "OpenMP threads for the engine (0 = all cores); overrides the scene's `threads`")
       ->check(CLI::Range(0, 64));
-  cmd->add_option("--pin-threads", args->pin_threads,
-                  "bind OpenMP thread t to the t-th usable CPU: auto (default: when the threads fill "
-                  "the usable CPUs), on, off; OMP_PROC_BIND / OMP_PLACES, when set, win")
-      ->check(CLI::IsMember({"auto", "on", "off"}));
-  cmd->add_option("--balance", args->balance,
-                  "how the particles are split between the threads: measured (each thread's share "
-                  "follows its measured speed) or cost (bit-identical repeats); overrides the "
-                  "scene's `thread_balance` (default measured)")
-      ->check(CLI::IsMember({"cost", "measured"}));
+  add_pin_threads_option(*cmd, args->pin_threads);
+  add_balance_option(*cmd, args->balance,
+                     "overrides the scene's `thread_balance` (default measured)");
   cmd->add_option("--steps", args->steps,
                   "run this many time steps instead of the scene's steps / duration_s (with "
                   "--restart: this many more steps)")

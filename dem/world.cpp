@@ -19,7 +19,6 @@ std::string g(double x) { return format_number(x); }
 std::string vec(const Vec3& v) { return format_vector(v); }
 bool finite(const Vec3& v) { return std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z()); }
 
-// Adds the wall-clock time of a scope to one PhaseTimes entry.
 // The sweeps that move particles write x, v and ω of every particle of a range; the lines of
 // the range's first particles were read by the neighbouring range's contact pass (their
 // contact partners), so each such store first waits for the other core to give the line up.
@@ -34,6 +33,7 @@ inline void prefetch_for_write(Vec3* x, Vec3* v, Vec3* w, std::int64_t k, std::i
   __builtin_prefetch(w + a, 1, 3);
 }
 
+// Adds the wall-clock time of a scope to one PhaseTimes entry.
 class PhaseClock {
  public:
   explicit PhaseClock(double& into) : into_(into), t0_(omp_get_wtime()) {}

@@ -213,8 +213,9 @@ class World {
   WorldCheckpoint checkpoint() const;
   // Replaces the state by `c` (initialising first if needed): stepping on is bit-identical to
   // the run that wrote it, for the same thread count (one thread, or the cost balance; a
-  // measured balance starts from the stored ranges and then follows the timings). SetupError (nothing changed) when `c`
-  // does not fit this world (particle count, radii, wall sets, grid, inconsistent arrays).
+  // measured balance starts from the stored ranges and then follows the timings). SetupError
+  // (nothing changed) when `c` does not fit this world (particle count, radii, wall sets, grid,
+  // inconsistent arrays).
   void restore(const WorldCheckpoint& c);
 
  private:
@@ -269,6 +270,7 @@ class World {
            2.0 * static_cast<double>(wall_contacts_.entries());
   }
   void partition_ranges();
+  void sum_range_costs();  // range_cost_ from pass_begin_
   bool rebalance_ranges();
   std::vector<double> range_share_;   // fraction of the total pass cost given to each range
   std::vector<double> range_cost_;    // pass cost of each range as partitioned

@@ -238,14 +238,10 @@ void World::restore(const WorldCheckpoint& c) {
     pass_begin_ = c.pass_begin;  // the same summation order as the run that wrote it
     // the cost balance cuts every later partition at equal shares again; a measured one goes
     // on from the shares those ranges represent
-    const double total = config_.balance == RangeBalance::measured ? total_pass_cost() : 0.0;
-    range_cost_.assign(static_cast<std::size_t>(threads_), 0.0);
-    for (int r = 0; r < threads_; ++r) {
-      auto& cost = range_cost_[static_cast<std::size_t>(r)];
-      for (auto i = static_cast<std::size_t>(range_begin(r)); i < static_cast<std::size_t>(range_begin(r + 1)); ++i)
-        cost += pass_cost(i);
-      if (total > 0.0) range_share_[static_cast<std::size_t>(r)] = cost / total;
-    }
+    sum_range_costs();
+    const double total = total_pass_cost();
+    if (config_.balance == RangeBalance::measured && total > 0.0)
+      for (std::size_t r = 0; r < range_cost_.size(); ++r) range_share_[r] = range_cost_[r] / total;
     build_ghost_lists();
   } else {
     partition_ranges();  // another thread count: equal shares over the restored lists

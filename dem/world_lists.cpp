@@ -108,10 +108,8 @@ void World::rebuild_lists(bool allow_reorder) {
 void World::partition_ranges() {
   const std::size_t n = p_.size();
   const auto nt = static_cast<std::size_t>(threads_);
-  if (range_share_.size() != nt) range_share_.assign(nt, 1.0 / static_cast<double>(nt));
   pass_begin_.assign(nt + 1, static_cast<std::uint32_t>(n));
   pass_begin_[0] = 0;
-  range_cost_.assign(nt, 0.0);
   const double total = total_pass_cost();
   double acc = 0.0, cut = total * range_share_[0];
   std::size_t t = 0;
@@ -120,11 +118,17 @@ void World::partition_ranges() {
       pass_begin_[++t] = static_cast<std::uint32_t>(i);
       cut += total * range_share_[t];
     }
-    const double c = pass_cost(i);
-    acc += c;
-    range_cost_[t] += c;
+    acc += pass_cost(i);
   }
+  sum_range_costs();
   build_ghost_lists();
+}
+
+void World::sum_range_costs() {
+  range_cost_.assign(static_cast<std::size_t>(threads_), 0.0);
+  for (int r = 0; r < threads_; ++r)
+    for (auto i = static_cast<std::size_t>(range_begin(r)); i < static_cast<std::size_t>(range_begin(r + 1)); ++i)
+      range_cost_[static_cast<std::size_t>(r)] += pass_cost(i);
 }
 
 // Measured balance (WorldConfig::balance): the shares from each range's measured speed over
