@@ -36,26 +36,34 @@ std::uint32_t CellGrid::cell_index(const Vec3& x) const {
   return static_cast<std::uint32_t>((static_cast<std::size_t>(iz) * ny + iy) * nx + ix);
 }
 
-void CellGrid::bin(std::span<const Vec3> x) {
+void CellGrid::bin(std::span<const Vec3> x, std::span<const std::uint32_t> ranges, int threads) {
   const std::size_t n = x.size(), nc = cells();
   cell_of.resize(n);
+  // the cells of each thread's range on its thread (the divisions are most of the work, and
+  // the centres are in that core's cache); the counting sort below is a sweep of increments
+  for_each_range(ranges, n, threads, [&](std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i) cell_of[i] = cell_index(x[i]);
+  });
   cell_start.assign(nc + 1, 0);
-  for (std::size_t i = 0; i < n; ++i) {
-    cell_of[i] = cell_index(x[i]);
-    ++cell_start[cell_of[i] + 1];
-  }
+  for (std::size_t i = 0; i < n; ++i) ++cell_start[cell_of[i] + 1];
   for (std::size_t c = 0; c < nc; ++c) cell_start[c + 1] += cell_start[c];
   items.resize(n);
-  std::vector<std::uint32_t> fill(cell_start.begin(), cell_start.end() - 1);
-  for (std::size_t i = 0; i < n; ++i) items[fill[cell_of[i]]++] = static_cast<std::uint32_t>(i);
+  fill_.assign(cell_start.begin(), cell_start.end() - 1);
+  for (std::size_t i = 0; i < n; ++i) items[fill_[cell_of[i]]++] = static_cast<std::uint32_t>(i);
 }
 
 namespace {
 
-// Contiguous range of thread t out of nt over [0, n).
-inline void thread_range(std::size_t n, int t, int nt, std::size_t& b, std::size_t& e) {
-  b = n * static_cast<std::size_t>(t) / static_cast<std::size_t>(nt);
-  e = n * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(nt);
+// start[c] = entries of the chunks before c (from their buffers' sizes); returns the total.
+std::size_t chunk_starts(const std::vector<std::vector<std::uint32_t>>& per_chunk,
+                         std::vector<std::uint32_t>& start) {
+  start.resize(per_chunk.size());
+  std::size_t acc = 0;
+  for (std::size_t c = 0; c < per_chunk.size(); ++c) {
+    start[c] = static_cast<std::uint32_t>(acc);
+    acc += per_chunk[c].size();
+  }
+  return acc;
 }
 
 // Half of the 26 neighbour offsets: those after (0, 0, 0) in z-major lexicographic order.
@@ -77,11 +85,17 @@ inline std::int64_t find_entry(const std::vector<std::uint32_t>& offset, const I
 
 void build_pair_list(const Particles& p, const CellGrid& grid, double skin, const PairList& old,
                      std::span<const std::uint32_t> old_index, PairList& out, int threads,
-                     BuildScratch& scratch, std::vector<LostPair>& lost) {
+                     std::span<const std::uint32_t> ranges, BuildScratch& scratch,
+                     std::vector<LostPair>& lost) {
   const std::size_t n = p.size();
   const int nt = std::max(1, threads);
-  scratch.per_thread.resize(static_cast<std::size_t>(nt));
-  out.offset.assign(n + 1, 0);
+  RangeChunks& chunks = scratch.chunks;
+  chunks.reset(ranges, n, nt);
+  scratch.per_chunk.resize(chunks.count());
+  // sized only: pass 1 writes every row's count (a serial fill would pull the whole array,
+  // written by the ranges' owners, into this core's cache: 40 us on two threads)
+  out.offset.resize(n + 1);
+  out.offset[0] = 0;
   const bool renumbered = !old_index.empty();
   const bool have_old = old.offset.size() == (renumbered ? old_index.size() + 1 : n + 1) &&
                         old.entries() > 0;
@@ -94,71 +108,64 @@ void build_pair_list(const Particles& p, const CellGrid& grid, double skin, cons
   }
   const std::uint32_t* const new_of_old = renumbered ? scratch.new_of_old.data() : nullptr;
 
-  // Pass 1: candidates per particle, per thread (contiguous ranges: deterministic order).
+  // Pass 1: candidates per particle, into the buffer of its chunk (partners in ascending cell
+  // order: the same list whichever thread searches a chunk). offset[i + 1] = i's count.
 #pragma omp parallel num_threads(nt)
-  {
-    const int t = omp_get_thread_num();
-    const int nth = omp_get_num_threads();
-    for (int r = t; r < nt; r += nth) {
-      ThreadLocalBuffer<std::uint32_t> local(scratch.per_thread[static_cast<std::size_t>(r)]);
-      std::vector<std::uint32_t>& buf = local.get();
-      std::size_t b, e;
-      thread_range(n, r, nt, b, e);
-      for (std::size_t i = b; i < e; ++i) {
-        const Vec3 xi = p.x[i];
-        const double ri = p.radius[i];
-        const std::int32_t ci = p.clump[i];
-        const std::uint32_t c = grid.cell_of[i];
-        const int ix = static_cast<int>(c % static_cast<std::uint32_t>(grid.nx));
-        const int iy = static_cast<int>((c / static_cast<std::uint32_t>(grid.nx)) %
-                                        static_cast<std::uint32_t>(grid.ny));
-        const int iz = static_cast<int>(c / static_cast<std::uint32_t>(grid.nx * grid.ny));
-        std::uint32_t count = 0;
-        auto scan = [&](std::size_t cc, bool same_cell) {
-          for (std::uint32_t k = grid.cell_start[cc]; k < grid.cell_start[cc + 1]; ++k) {
-            const std::uint32_t j = grid.items[k];
-            if (same_cell && j <= i) continue;
-            if (ci >= 0 && p.clump[j] == ci) continue;  // same clump: never a contact
-            const double reach = ri + p.radius[j] + skin;
-            if ((p.x[j] - xi).squaredNorm() < reach * reach) {
-              buf.push_back(j);
-              ++count;
-            }
-          }
-        };
-        // own cell (partners of higher index) + the 13 "forward" neighbour cells: each pair is
-        // found exactly once, by its owner
-        scan(c, true);
-        for (const auto& o : kForwardStencil) {
-          const int x = ix + o[0], y = iy + o[1], z = iz + o[2];
-          if (x < 0 || y < 0 || z < 0 || x >= grid.nx || y >= grid.ny || z >= grid.nz) continue;
-          scan((static_cast<std::size_t>(z) * grid.ny + y) * grid.nx + x, false);
-        }
-        if (carry_bonded) {
-          // the old owner's bonded partners that the search above cannot have found: beyond
-          // reach (the same test as scan's, which is symmetric in i and j, so a pair is never
-          // listed twice) and not in one clump
-          const std::uint32_t oi = renumbered ? old_index[i] : static_cast<std::uint32_t>(i);
-          for (std::uint32_t oe = old.offset[oi]; oe < old.offset[oi + 1]; ++oe) {
-            if (old.state[oe] != PairState::bonded) continue;
-            const std::uint32_t j = renumbered ? new_of_old[old.j[oe]] : old.j[oe];
-            if (ci >= 0 && p.clump[j] == ci) continue;
-            const double reach = ri + p.radius[j] + skin;
-            if ((p.x[j] - xi).squaredNorm() < reach * reach) continue;  // found by the search
+  for (std::size_t c = 0; chunks.next(omp_get_thread_num(), c);) {
+    ThreadLocalBuffer<std::uint32_t> local(scratch.per_chunk[c]);
+    std::vector<std::uint32_t>& buf = local.get();
+    const std::size_t b = chunks.begin(c), e = chunks.end(c);
+    for (std::size_t i = b; i < e; ++i) {
+      const Vec3 xi = p.x[i];
+      const double ri = p.radius[i];
+      const std::int32_t ci = p.clump[i];
+      const std::uint32_t cell = grid.cell_of[i];
+      const int ix = static_cast<int>(cell % static_cast<std::uint32_t>(grid.nx));
+      const int iy = static_cast<int>((cell / static_cast<std::uint32_t>(grid.nx)) %
+                                      static_cast<std::uint32_t>(grid.ny));
+      const int iz = static_cast<int>(cell / static_cast<std::uint32_t>(grid.nx * grid.ny));
+      std::uint32_t count = 0;
+      auto scan = [&](std::size_t cc, bool same_cell) {
+        for (std::uint32_t k = grid.cell_start[cc]; k < grid.cell_start[cc + 1]; ++k) {
+          const std::uint32_t j = grid.items[k];
+          if (same_cell && j <= i) continue;
+          if (ci >= 0 && p.clump[j] == ci) continue;  // same clump: never a contact
+          const double reach = ri + p.radius[j] + skin;
+          if ((p.x[j] - xi).squaredNorm() < reach * reach) {
             buf.push_back(j);
             ++count;
           }
         }
-        out.offset[i + 1] = count;
+      };
+      // own cell (partners of higher index) + the 13 "forward" neighbour cells: each pair is
+      // found exactly once, by its owner
+      scan(cell, true);
+      for (const auto& o : kForwardStencil) {
+        const int x = ix + o[0], y = iy + o[1], z = iz + o[2];
+        if (x < 0 || y < 0 || z < 0 || x >= grid.nx || y >= grid.ny || z >= grid.nz) continue;
+        scan((static_cast<std::size_t>(z) * grid.ny + y) * grid.nx + x, false);
       }
+      if (carry_bonded) {
+        // the old owner's bonded partners that the search above cannot have found: beyond
+        // reach (the same test as scan's, which is symmetric in i and j, so a pair is never
+        // listed twice) and not in one clump
+        const std::uint32_t oi = renumbered ? old_index[i] : static_cast<std::uint32_t>(i);
+        for (std::uint32_t oe = old.offset[oi]; oe < old.offset[oi + 1]; ++oe) {
+          if (old.state[oe] != PairState::bonded) continue;
+          const std::uint32_t j = renumbered ? new_of_old[old.j[oe]] : old.j[oe];
+          if (ci >= 0 && p.clump[j] == ci) continue;
+          const double reach = ri + p.radius[j] + skin;
+          if ((p.x[j] - xi).squaredNorm() < reach * reach) continue;  // found by the search
+          buf.push_back(j);
+          ++count;
+        }
+      }
+      out.offset[i + 1] = count;
     }
   }
-  out.max_per_particle = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    out.max_per_particle = std::max(out.max_per_particle, out.offset[i + 1]);
-    out.offset[i + 1] += out.offset[i];
-  }
-  const std::size_t total = out.offset[n];
+
+  const std::size_t total = chunk_starts(scratch.per_chunk, scratch.chunk_start);
+  chunks.rearm();
   // sized only: every field of every entry is written in pass 2, in parallel
   out.j.resize(total);
   out.state.resize(total);
@@ -170,17 +177,27 @@ void build_pair_list(const Particles& p, const CellGrid& grid, double skin, cons
   const bool track_lost = carry_bonded;
   if (track_lost) scratch.old_found.assign(old.entries(), 0);
   std::size_t special = 0;
+  std::uint32_t max_per_particle = 0;
 
-  // Pass 2: place the entries and carry history over from the old list.
-#pragma omp parallel num_threads(nt) reduction(+ : special)
+  // Pass 2: counts to offsets (each chunk from its start), then the entries placed and their
+  // history carried over from the old list.
+#pragma omp parallel num_threads(nt) reduction(+ : special) reduction(max : max_per_particle)
   {
-    const int t = omp_get_thread_num();
-    const int nth = omp_get_num_threads();
-    for (int r = t; r < nt; r += nth) {
-      const std::vector<std::uint32_t>& buf = scratch.per_thread[static_cast<std::size_t>(r)];
-      std::size_t b, e;
-      thread_range(n, r, nt, b, e);
-      if (b < e) std::copy(buf.begin(), buf.end(), out.j.begin() + out.offset[b]);
+    // each range's offsets on its own thread (the pass reads them there)
+    for (int r = omp_get_thread_num(); r < chunks.ranges(); r += omp_get_num_threads())
+      for (std::size_t c = chunks.first_chunk(r); c < chunks.first_chunk(r + 1); ++c) {
+        std::uint32_t acc = scratch.chunk_start[c];
+        for (std::size_t i = chunks.begin(c); i < chunks.end(c); ++i) {
+          max_per_particle = std::max(max_per_particle, out.offset[i + 1]);
+          acc += out.offset[i + 1];
+          out.offset[i + 1] = acc;
+        }
+      }
+#pragma omp barrier  // a chunk's first row starts at the offset the chunk before it wrote
+    for (std::size_t c = 0; chunks.next(omp_get_thread_num(), c);) {
+      const std::vector<std::uint32_t>& buf = scratch.per_chunk[c];
+      const std::size_t b = chunks.begin(c), e = chunks.end(c);
+      std::copy(buf.begin(), buf.end(), out.j.begin() + out.offset[b]);
       for (std::size_t i = b; i < e; ++i)
         for (std::uint32_t k = out.offset[i]; k < out.offset[i + 1]; ++k) {
           const double mi = p.mass[i], mj = p.mass[out.j[k]];
@@ -217,7 +234,8 @@ void build_pair_list(const Particles& p, const CellGrid& grid, double skin, cons
     }
   }
 
-  out.special = special;
+out.special = special;
+  out.max_per_particle = max_per_particle;
   if (track_lost) {
     // pairs with a law state that fell out of the list (no longer bonded: a pair state or slot
     // of another law beyond reach; bonded pairs now inside one clump): report them (the law
@@ -236,54 +254,60 @@ void build_pair_list(const Particles& p, const CellGrid& grid, double skin, cons
 void build_wall_list(const Particles& p, const std::vector<WallElementWorld>& elements,
                      const std::vector<WallSetState>& sets, double skin, const WallContactList& old,
                      std::span<const std::uint32_t> old_index, WallContactList& out, int threads,
-                     BuildScratch& scratch) {
+                     std::span<const std::uint32_t> ranges, BuildScratch& scratch) {
   const std::size_t n = p.size();
   const int nt = std::max(1, threads);
-  scratch.per_thread.resize(static_cast<std::size_t>(nt));
-  out.offset.assign(n + 1, 0);
+  RangeChunks& chunks = scratch.chunks;
+  chunks.reset(ranges, n, nt);
+  scratch.per_chunk.resize(chunks.count());
+  // sized only: pass 1 writes every row's count (a serial fill would pull the whole array,
+  // written by the ranges' owners, into this core's cache: 40 us on two threads)
+  out.offset.resize(n + 1);
+  out.offset[0] = 0;
   const bool renumbered = !old_index.empty();
   const bool have_old = old.offset.size() == (renumbered ? old_index.size() + 1 : n + 1) &&
                         old.entries() > 0;
   const auto n_el = static_cast<std::uint32_t>(elements.size());
 #pragma omp parallel num_threads(nt)
-  {
-    const int t = omp_get_thread_num();
-    const int nth = omp_get_num_threads();
-    for (int r = t; r < nt; r += nth) {
-      ThreadLocalBuffer<std::uint32_t> local(scratch.per_thread[static_cast<std::size_t>(r)]);
-      std::vector<std::uint32_t>& buf = local.get();
-      std::size_t b, e;
-      thread_range(n, r, nt, b, e);
-      for (std::size_t i = b; i < e; ++i) {
-        std::uint32_t count = 0;
-        const double reach = p.radius[i] + skin;
-        for (std::uint32_t el = 0; el < n_el; ++el) {
-          Vec3 point, normal;
-          double dist;
-          wall_closest_point(elements[el], sets[elements[el].set], p.x[i], point, normal, dist);
-          if (dist < reach) {
-            buf.push_back(el);
-            ++count;
-          }
+  for (std::size_t c = 0; chunks.next(omp_get_thread_num(), c);) {
+    ThreadLocalBuffer<std::uint32_t> local(scratch.per_chunk[c]);
+    std::vector<std::uint32_t>& buf = local.get();
+    const std::size_t b = chunks.begin(c), e = chunks.end(c);
+    for (std::size_t i = b; i < e; ++i) {
+      std::uint32_t count = 0;
+      const double reach = p.radius[i] + skin;
+      for (std::uint32_t el = 0; el < n_el; ++el) {
+        Vec3 point, normal;
+        double dist;
+        wall_closest_point(elements[el], sets[elements[el].set], p.x[i], point, normal, dist);
+        if (dist < reach) {
+          buf.push_back(el);
+          ++count;
         }
-        out.offset[i + 1] = count;
       }
+      out.offset[i + 1] = count;
     }
   }
-  for (std::size_t i = 0; i < n; ++i) out.offset[i + 1] += out.offset[i];
-  const std::size_t total = out.offset[n];
+  const std::size_t total = chunk_starts(scratch.per_chunk, scratch.chunk_start);
+  chunks.rearm();
   out.element.resize(total);
   out.touching.resize(total);
   out.xi.resize(total);
 #pragma omp parallel num_threads(nt)
   {
-    const int t = omp_get_thread_num();
-    const int nth = omp_get_num_threads();
-    for (int r = t; r < nt; r += nth) {
-      const std::vector<std::uint32_t>& buf = scratch.per_thread[static_cast<std::size_t>(r)];
-      std::size_t b, e;
-      thread_range(n, r, nt, b, e);
-      if (b < e) std::copy(buf.begin(), buf.end(), out.element.begin() + out.offset[b]);
+    for (int r = omp_get_thread_num(); r < chunks.ranges(); r += omp_get_num_threads())
+      for (std::size_t c = chunks.first_chunk(r); c < chunks.first_chunk(r + 1); ++c) {
+        std::uint32_t acc = scratch.chunk_start[c];
+        for (std::size_t i = chunks.begin(c); i < chunks.end(c); ++i) {
+          acc += out.offset[i + 1];
+          out.offset[i + 1] = acc;
+        }
+      }
+#pragma omp barrier  // a chunk's first row starts at the offset the chunk before it wrote
+    for (std::size_t c = 0; chunks.next(omp_get_thread_num(), c);) {
+      const std::vector<std::uint32_t>& buf = scratch.per_chunk[c];
+      const std::size_t b = chunks.begin(c), e = chunks.end(c);
+      std::copy(buf.begin(), buf.end(), out.element.begin() + out.offset[b]);
       for (std::size_t k = out.offset[b]; k < out.offset[e]; ++k) {
         out.touching[k] = 0;
         out.xi[k].setZero();

@@ -11,8 +11,9 @@
 // build_pair_list / build_wall_list make the half pair list and the particle–wall candidate
 // list of dem/pair_list.hpp and carry each contact's history (touching flag, ξ, state,
 // law_slot) over from the previous lists, also across a renumbering. Cost O(N) per build,
-// parallel over particles (contiguous ranges, so the result does not depend on the thread
-// count at all).
+// parallel over chunks of the threads' particle ranges, each thread its own range first
+// (dem/range_chunks.hpp); a chunk's entries do not depend on who builds it, so the lists do
+// not depend on the thread count or the ranges at all.
 //
 // Bonded pairs are kept whatever their distance: a parallel bond holds across any gap until it
 // breaks (docs/BONDS_CLUMPS.md §7.4), so an old entry with PairState::bonded that the cell
@@ -26,6 +27,7 @@
 
 #include "dem/pair_list.hpp"
 #include "dem/particles.hpp"
+#include "dem/range_chunks.hpp"
 #include "dem/wall_state.hpp"
 
 namespace thixodem::dem {
@@ -46,7 +48,12 @@ struct CellGrid {
     return static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny) * static_cast<std::size_t>(nz);
   }
   std::uint32_t cell_index(const Vec3& x) const;
-  void bin(std::span<const Vec3> x);
+  // The cells of each of `threads` ranges' centres are found on that range's thread
+  // (for_each_range of dem/range_chunks.hpp); the counting sort is serial.
+  void bin(std::span<const Vec3> x, std::span<const std::uint32_t> ranges = {}, int threads = 1);
+
+ private:
+  std::vector<std::uint32_t> fill_;  // the counting sort's cursors, reused between bins
 };
 
 // A pair whose PairState was not `dispersed` in the old list but that is no longer within
@@ -58,19 +65,24 @@ struct LostPair {
 };
 
 struct BuildScratch {
-  std::vector<std::vector<std::uint32_t>> per_thread;  // reused between builds
+  RangeChunks chunks;                                 // the sweeps' chunks (dem/range_chunks.hpp)
+  std::vector<std::vector<std::uint32_t>> per_chunk;  // entries of each chunk, reused between builds
+  std::vector<std::uint32_t> chunk_start;             // first entry of each chunk
   std::vector<std::uint8_t> old_found;
   std::vector<std::uint32_t> new_of_old;  // inverse of old_index (bonded pairs carried beyond reach)
 };
 
 // `old_index` maps new index → index in `old` (empty: no renumbering since `old` was built).
+// `ranges`: the threads' particle ranges (b_0 = 0 <= … <= b_threads = n; empty or stale: equal
+// ones); each thread builds its own range's rows first (dem/range_chunks.hpp).
 void build_pair_list(const Particles& p, const CellGrid& grid, double skin, const PairList& old,
                      std::span<const std::uint32_t> old_index, PairList& out, int threads,
-                     BuildScratch& scratch, std::vector<LostPair>& lost);
+                     std::span<const std::uint32_t> ranges, BuildScratch& scratch,
+                     std::vector<LostPair>& lost);
 
 void build_wall_list(const Particles& p, const std::vector<WallElementWorld>& elements,
                      const std::vector<WallSetState>& sets, double skin, const WallContactList& old,
                      std::span<const std::uint32_t> old_index, WallContactList& out, int threads,
-                     BuildScratch& scratch);
+                     std::span<const std::uint32_t> ranges, BuildScratch& scratch);
 
 }  // namespace thixodem::dem

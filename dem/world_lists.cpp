@@ -3,12 +3,14 @@
 // memory, so the gathers of the contact pass hit cache lines already loaded), the new lists with
 // their history carried over, and the load-balanced ranges of the contact pass.
 #include <algorithm>
+#include <atomic>
 #include <cstdio>
 #include <numeric>
 #include <utility>
 #include <vector>
 
 #include "dem/range_balance.hpp"
+#include "dem/range_chunks.hpp"
 #include "dem/thread_local_buffer.hpp"
 #include "dem/world.hpp"
 #include "dem/message_format.hpp"
@@ -35,12 +37,16 @@ std::string g(double x) { return format_number(x); }
 void World::rebuild_lists(bool allow_reorder) {
   const std::size_t n = p_.size();
   const auto ni = static_cast<std::int64_t>(n);
-  bool escaped = false;
-#pragma omp parallel for num_threads(threads_) schedule(static) reduction(|| : escaped)
-  for (std::int64_t k = 0; k < ni; ++k) {
-    const Vec3& x = p_.x[static_cast<std::size_t>(k)];
-    escaped = escaped || (x.array() < grid_.lo.array()).any() || (x.array() > grid_.hi.array()).any();
-  }
+  std::atomic<bool> any_escaped{false};
+  for_each_range(pass_begin_, n, threads_, [&](std::size_t b, std::size_t e) {
+    bool out = false;
+    for (std::size_t i = b; i < e; ++i) {
+      const Vec3& x = p_.x[i];
+      out = out || (x.array() < grid_.lo.array()).any() || (x.array() > grid_.hi.array()).any();
+    }
+    if (out) any_escaped.store(true, std::memory_order_relaxed);
+  });
+  const bool escaped = any_escaped.load(std::memory_order_relaxed);
   for (std::size_t i = 0; escaped && i < n; ++i) {
     const Vec3& x = p_.x[i];
     if ((x.array() < grid_.lo.array()).any() || (x.array() > grid_.hi.array()).any()) {
@@ -54,7 +60,7 @@ void World::rebuild_lists(bool allow_reorder) {
                             step_, p_.id[i], describe_particle(i));
     }
   }
-  grid_.bin(p_.x);
+  grid_.bin(p_.x, pass_begin_, threads_);
   std::vector<std::uint32_t> old_index;
   const bool first = rebuilds_ == 0;
   if (allow_reorder && (first || step_ - last_reorder_step_ >= config_.reorder_interval_steps)) {
@@ -79,20 +85,22 @@ void World::rebuild_lists(bool allow_reorder) {
       p_.permute(old_index);
       for (std::size_t i = 0; i < n; ++i) index_of_id_[p_.id[i]] = static_cast<std::uint32_t>(i);
       for (StepExtension* e : extensions_) e->on_reorder(old_index);
-      grid_.bin(p_.x);
+      grid_.bin(p_.x, pass_begin_, threads_);
       ++reorders_;
     }
   }
   std::swap(pairs_, pairs_old_);
   std::swap(wall_contacts_, wall_contacts_old_);
   lost_.clear();
-  build_pair_list(p_, grid_, skin_, pairs_old_, old_index, pairs_, threads_, scratch_, lost_);
+  build_pair_list(p_, grid_, skin_, pairs_old_, old_index, pairs_, threads_, pass_begin_, scratch_,
+                  lost_);
   build_wall_list(p_, elements_, wall_state_, skin_, wall_contacts_old_, old_index, wall_contacts_,
-                  threads_, scratch_);
+                  threads_, pass_begin_, scratch_);
   x_at_build_.resize(n);
-#pragma omp parallel for num_threads(threads_) schedule(static)
-  for (std::int64_t k = 0; k < ni; ++k)
-    x_at_build_[static_cast<std::size_t>(k)] = p_.x[static_cast<std::size_t>(k)];
+  for_each_range(pass_begin_, n, threads_, [&](std::size_t b, std::size_t e) {
+    std::copy(p_.x.begin() + static_cast<std::ptrdiff_t>(b), p_.x.begin() + static_cast<std::ptrdiff_t>(e),
+              x_at_build_.begin() + static_cast<std::ptrdiff_t>(b));
+  });
   for (auto& s : wall_state_) {
     s.offset_at_build = s.offset;
     s.angle_at_build = s.angle;

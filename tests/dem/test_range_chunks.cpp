@@ -1,0 +1,173 @@
+// The chunks of the threads' particle ranges (dem/range_chunks.hpp): every chunk handed out
+// exactly once however many threads ask, own range first and from the front, the others' from
+// the back; the cut; and the list build on them giving the same lists whatever the threads and
+// ranges.
+#include "dem_test_support.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <array>
+#include <vector>
+
+#include "dem/neighbor_grid.hpp"
+#include "dem/packing.hpp"
+#include "dem/range_chunks.hpp"
+#include "dem/walls.hpp"
+
+using namespace thixodem::dem;
+
+namespace {
+// The chunks cover [0, n) in order, without gaps, none empty.
+void check_cover(const RangeChunks& c, std::size_t n) {
+  REQUIRE(c.count() >= 1);
+  CHECK(c.begin(0) == 0);
+  CHECK(c.end(c.count() - 1) == n);
+  for (std::size_t k = 0; k < c.count(); ++k) {
+    CHECK(c.begin(k) < c.end(k));
+    if (k + 1 < c.count()) CHECK(c.end(k) == c.begin(k + 1));
+  }
+}
+}  // namespace
+
+TEST_CASE("range chunks: each range cut from large to small and never across its bounds") {
+  const std::array<std::uint32_t, 3> bounds{0, 3000, 4000};
+  RangeChunks c;
+  c.reset(bounds, 4000, 2);
+  check_cover(c, 4000);
+  REQUIRE(c.ranges() == 2);
+  CHECK(c.first_chunk(0) == 0);
+  CHECK(c.begin(c.first_chunk(1)) == 3000);  // a chunk boundary at the range boundary
+  CHECK(c.first_chunk(2) == c.count());
+  for (int r = 0; r < 2; ++r) {
+    const std::size_t f = c.first_chunk(r), l = c.first_chunk(r + 1);
+    const std::size_t len = bounds[static_cast<std::size_t>(r) + 1] - bounds[static_cast<std::size_t>(r)];
+    CHECK(c.end(f) - c.begin(f) == len / RangeChunks::kShrink);  // 1/8 of the range first
+    for (std::size_t k = f; k + 1 < l; ++k) {
+      CHECK(c.end(k) - c.begin(k) >= c.end(k + 1) - c.begin(k + 1));  // never growing
+      CHECK(c.end(k) - c.begin(k) >= RangeChunks::kMinChunk);
+    }
+    CHECK(c.end(l - 1) - c.begin(l - 1) <= RangeChunks::kMinChunk);  // small at the back
+  }
+}
+
+TEST_CASE("range chunks: the owner takes its range from the front and a thief from the back") {
+  const std::array<std::uint32_t, 3> bounds{0, 1000, 2000};
+  RangeChunks c;
+  c.reset(bounds, 2000, 2);
+  const std::size_t r1 = c.first_chunk(1);
+  std::size_t k = 0;
+  // thread 1 alone: its own range in index order, then range 0 from its last chunk down
+  std::vector<std::size_t> order;
+  while (c.next(1, k)) order.push_back(k);
+  REQUIRE(order.size() == c.count());
+  for (std::size_t q = 0; q < c.count() - r1; ++q) CHECK(order[q] == r1 + q);
+  for (std::size_t q = c.count() - r1; q < order.size(); ++q) CHECK(order[q] == c.count() - 1 - q);
+  // rearmed: interleaved, thread 0 front of range 0, thread 1 front of range 1
+  c.rearm();
+  REQUIRE(c.next(0, k));
+  CHECK(k == 0);
+  REQUIRE(c.next(1, k));
+  CHECK(k == r1);
+  // a thread beyond the ranges (a larger team) only steals
+  REQUIRE(c.next(5, k));
+  CHECK(k == r1 - 1);
+}
+
+TEST_CASE("range chunks: stale or missing bounds give equal ranges and one range one chunk") {
+  RangeChunks c;
+  const std::array<std::uint32_t, 3> stale{0, 500, 900};  // from 900 particles, now 1200
+  c.reset(stale, 1200, 2);
+  check_cover(c, 1200);
+  CHECK(c.begin(c.first_chunk(1)) == 600);
+  c.reset({}, 1200, 3);
+  check_cover(c, 1200);
+  CHECK(c.begin(c.first_chunk(2)) == 800);
+  c.reset({}, 1200, 1);
+  CHECK(c.count() == 1);
+  check_cover(c, 1200);
+  const std::array<std::uint32_t, 3> one_empty{0, 0, 700};  // an empty range has no chunk
+  c.reset(one_empty, 700, 2);
+  check_cover(c, 700);
+  CHECK(c.first_chunk(0) == c.first_chunk(1));
+  std::size_t k = 0;
+  REQUIRE(c.next(0, k));  // its thread steals at once
+  CHECK(k == c.count() - 1);
+}
+
+TEST_CASE("range chunks: four threads racing take every chunk exactly once") {
+  std::vector<std::uint32_t> bounds{0, 2500, 2600, 7000, 9000};
+  RangeChunks c;
+  for (int round = 0; round < 50; ++round) {
+    c.reset(bounds, 9000, 4);
+    std::vector<int> taken(c.count(), 0);
+#pragma omp parallel num_threads(4)
+    {
+      std::vector<std::size_t> mine;
+      for (std::size_t k = 0; c.next(omp_get_thread_num(), k);) mine.push_back(k);
+#pragma omp critical
+      for (const std::size_t k : mine) ++taken[k];
+    }
+    CHECK(std::count(taken.begin(), taken.end(), 1) == static_cast<std::ptrdiff_t>(c.count()));
+    bounds[2] = static_cast<std::uint32_t>(2600 + 50 * round);  // a moving boundary
+  }
+}
+
+TEST_CASE("list build: the same lists and history on 1 to 3 threads and any ranges") {
+  // a settled cloud's particles; lists built from one old list on different thread counts and
+  // ranges (equal, lopsided, stale) must agree entry by entry
+  const ContactParams p{1200.0, 200.0, 0.3, 0.1, 0.4};
+  WorldConfig cfg = dem_test::quiet_config(5e-5, Vec3(-0.03, -0.03, -0.01), Vec3(0.03, 0.03, 0.1));
+  cfg.gravity = Vec3(0, 0, -9.81);
+  World w(cfg, p, p);
+  PackingSpec spec;
+  spec.count = 1500;
+  spec.r_min = 1.0e-3;
+  spec.r_max = 2.0e-3;
+  spec.seed = 5;
+  spec.region.box_min = Vec3(-0.02, -0.02, 0.0);
+  spec.region.box_max = Vec3(0.02, 0.02, 0.06);
+  for (const auto& s : random_loose_packing(spec)) w.add_particle(s.x, s.radius, dem_test::rho_s1);
+  w.add_wall_set(make_plane("floor", Vec3::Zero(), Vec3::UnitZ()));
+  for (int k = 0; k < 4; ++k) {
+    const double a = k * dem_test::pi / 2;
+    const Vec3 normal(-std::cos(a), -std::sin(a), 0.0);
+    w.add_wall_set(make_plane("side" + std::to_string(k), -0.02 * normal, normal));
+  }
+  w.initialize();
+  w.advance(3000);
+  const Particles& P = w.particles();
+  const PairList& old = w.pair_list();  // history: touching pairs with ξ != 0
+  REQUIRE(old.entries() > 1000);
+  const double skin = 0.4e-3;
+  CellGrid grid;
+  grid.configure(*cfg.domain_min, *cfg.domain_max, 2 * spec.r_max + skin, 1u << 20);
+  grid.bin(P.x);
+  auto build = [&](int threads, std::vector<std::uint32_t> ranges) {
+    PairList out;
+    BuildScratch scratch;
+    std::vector<LostPair> lost;
+    build_pair_list(P, grid, skin, old, {}, out, threads, ranges, scratch, lost);
+    return out;
+  };
+  const PairList ref = build(1, {});
+  REQUIRE(ref.entries() > old.entries() / 2);
+  const auto n = static_cast<std::uint32_t>(P.size());
+  const std::vector<std::vector<std::uint32_t>> cuts{
+      {}, {0, n / 2, n}, {0, 40, n}, {0, n - 40, n}, {0, 100, 1000, n}, {0, 0, n / 3, n}, {0, 7, 9}};
+  for (const auto& cut : cuts)
+    for (int threads = 2; threads <= 3; ++threads) {
+      const PairList got = build(threads, cut);
+      CHECK(got.offset == ref.offset);
+      CHECK(got.j == ref.j);
+      CHECK(got.touching == ref.touching);
+      CHECK(got.sqrt_m_eff == ref.sqrt_m_eff);
+      CHECK(got.max_per_particle == ref.max_per_particle);
+      bool same_xi = got.xi.size() == ref.xi.size();
+      for (std::size_t k = 0; same_xi && k < got.xi.size(); ++k) same_xi = got.xi[k] == ref.xi[k];
+      CHECK(same_xi);
+    }
+  std::size_t with_history = 0;
+  for (std::size_t k = 0; k < ref.xi.size(); ++k) with_history += ref.xi[k].squaredNorm() > 0.0;
+  CHECK(with_history > 100);  // the carried history was compared, not only zeros
+}
