@@ -101,23 +101,31 @@ std::vector<Vec3> run_cloud(int threads, int steps, StepExtension* extension = n
 }  // namespace
 
 TEST_CASE("advance(n) (fused reduction + drift) is bit-identical to n calls of step()") {
+  // on 1 to 3 threads, and in pieces of 1, 150 and 149 steps (a piece of one step has no fused
+  // sweep)
   const ContactParams p{1200.0, 200.0, 0.3, 0.1, 0.4};
-  World a(quiet_config(2e-5, Vec3::Constant(-0.2), Vec3::Constant(0.2)), p, p);
-  World b(quiet_config(2e-5, Vec3::Constant(-0.2), Vec3::Constant(0.2)), p, p);
-  add_cloud(a, 5);
-  add_cloud(b, 5);
-  a.initialize();
-  b.initialize();
-  a.advance(300);
-  for (int k = 0; k < 300; ++k) b.step();
-  REQUIRE(a.step_count() == b.step_count());
-  CHECK(a.time_s() == b.time_s());
-  bool same = true;
-  for (std::size_t i = 0; i < a.particles().size(); ++i)
-    same = same && a.particles().x[i] == b.particles().x[i] && a.particles().v[i] == b.particles().v[i] &&
-           a.particles().omega[i] == b.particles().omega[i] && a.particles().force[i] == b.particles().force[i];
-  CHECK(same);
-  CHECK(a.rebuild_count() == b.rebuild_count());
+  for (int threads = 1; threads <= 3; ++threads) {
+    CAPTURE(threads);
+    World a(quiet_config(2e-5, Vec3::Constant(-0.2), Vec3::Constant(0.2), threads), p, p);
+    World b(quiet_config(2e-5, Vec3::Constant(-0.2), Vec3::Constant(0.2), threads), p, p);
+    add_cloud(a, 5);
+    add_cloud(b, 5);
+    a.initialize();
+    b.initialize();
+    a.advance(1);
+    a.advance(150);
+    a.advance(149);
+    for (int k = 0; k < 300; ++k) b.step();
+    REQUIRE(a.step_count() == b.step_count());
+    CHECK(a.time_s() == b.time_s());
+    bool same = true;
+    for (std::size_t i = 0; i < a.particles().size(); ++i)
+      same = same && a.particles().x[i] == b.particles().x[i] && a.particles().v[i] == b.particles().v[i] &&
+             a.particles().omega[i] == b.particles().omega[i] && a.particles().force[i] == b.particles().force[i];
+    CHECK(same);
+    CHECK(a.rebuild_count() == b.rebuild_count());
+    CHECK(a.rebuild_count() > 2);  // the pieces crossed list rebuilds
+  }
 }
 
 TEST_CASE("determinism: bit-identical repeats, and 1 vs 2 threads agree to rounding") {
