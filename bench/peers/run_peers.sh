@@ -8,11 +8,14 @@
 # Everything runs in a temporary directory (removed at the end): no log file lands in the repo.
 #
 #   bench/peers/run_peers.sh [--thixodem PATH] [--steps N] [--scene settle|rotor|both]
-#                            [--workers "1 2"] [--repeats R]
+#                            [--workers "1 2"] [--repeats R] [--one-worker-cpu CPU]
 #
 # Defaults: the thixodem of build/ (or $THIXODEM), 20000 steps, both scenes, 1 and 2 workers,
 # 1 repeat (with R > 1 each figure is the median of R runs). The machine is noisy (±15 %
 # between runs, bench-scene.md): only ratios measured in one run count; keep `uptime` < 1.5.
+# --one-worker-cpu CPU runs every code's one-worker runs on that CPU (taskset): on a guest
+# whose virtual CPUs are not equally fast (bench/RESULTS.md) the kernel otherwise puts each
+# run on either, and the one-worker ratio measures the placement as much as the codes.
 set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -22,6 +25,7 @@ steps=20000
 scenes="settle rotor"
 workers="1 2"
 repeats=1
+one_cpu=""
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --thixodem) thixodem="$2"; shift 2 ;;
@@ -29,13 +33,20 @@ while [[ $# -gt 0 ]]; do
     --scene) [[ "$2" == both ]] && scenes="settle rotor" || scenes="$2"; shift 2 ;;
     --workers) workers="$2"; shift 2 ;;
     --repeats) repeats="$2"; shift 2 ;;
-    -h|--help) sed -n '2,17p' "$0"; exit 0 ;;
+    --one-worker-cpu) one_cpu="$2"; shift 2 ;;
+    -h|--help) sed -n '2,20p' "$0"; exit 0 ;;
     *) echo "run_peers.sh: unknown option $1" >&2; exit 2 ;;
   esac
 done
 [[ -x "$thixodem" ]] || { echo "run_peers.sh: no thixodem executable at $thixodem (--thixodem PATH)" >&2; exit 2; }
 thixodem="$(cd "$(dirname "$thixodem")" && pwd)/$(basename "$thixodem")"
 py=/usr/bin/python3
+if [[ -n "$one_cpu" ]]; then
+  command -v taskset >/dev/null || { echo "run_peers.sh: --one-worker-cpu needs taskset (util-linux)" >&2; exit 2; }
+  taskset -c "$one_cpu" true 2>/dev/null || { echo "run_peers.sh: --one-worker-cpu $one_cpu: not a CPU this process may use" >&2; exit 2; }
+fi
+# the command prefix of a run with $1 workers
+placement() { if [[ "$1" -eq 1 && -n "$one_cpu" ]]; then echo "taskset -c $one_cpu"; fi; }
 lmp_bin="$(command -v lmp || true)"
 lig_bin="$(command -v liggghts || true)"
 [[ -n "$lmp_bin" ]] || echo "run_peers.sh: lmp not found (Debian package lammps): LAMMPS column skipped" >&2
@@ -77,7 +88,7 @@ median() { "$py" -c 'import sys; v=sorted(float(x) for x in sys.argv[1:] if x!="
 # about z at t = 1 s in N m (nan without a rotor or with fewer than 10000 steps)
 run_ours() {  # scene workers -> "pps top_z_mm torque"
   local out
-  out="$(OMP_NUM_THREADS="$2" "$thixodem" bench dem --json --scene "$1" --threads "$2" --steps "$steps")"
+  out="$(OMP_NUM_THREADS="$2" $(placement "$2") "$thixodem" bench dem --json --scene "$1" --threads "$2" --steps "$steps")"
   "$py" -c 'import json,sys; j=json.loads(sys.argv[1]); print(j["particle_steps_per_s"], j["top_z_mm"], j.get("rotor_torque_z_at_1s_Nm", float("nan")))' "$out"
 }
 
@@ -90,7 +101,7 @@ run_peer() {  # binary deck scene workers -> "pps top_z_mm torque"
   if [[ "$4" -gt 1 ]]; then
     log="$(OMP_NUM_THREADS=1 mpirun -np "$4" --allow-run-as-root --oversubscribe "${cmd[@]}" 2>&1)" || { echo "nan nan nan"; echo "$log" | tail -5 >&2; return; }
   else
-    log="$(OMP_NUM_THREADS=1 "${cmd[@]}" 2>&1)" || { echo "nan nan nan"; echo "$log" | tail -5 >&2; return; }
+    log="$(OMP_NUM_THREADS=1 $(placement 1) "${cmd[@]}" 2>&1)" || { echo "nan nan nan"; echo "$log" | tail -5 >&2; return; }
   fi
   "$py" -c '
 import re, sys
@@ -107,6 +118,7 @@ print(atoms * n / t, 1e3 * float(z.group(1)) if z else nan, float(tq.group(1)) i
 echo "DEM benchmark, $steps steps, same packing everywhere; machine: $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg)"
 awk '{ exit !($1 >= 1.5) }' /proc/loadavg && echo "warning: load average >= 1.5: other work competes for the cores, the figures are not comparable with quiet runs" >&2
 echo "thixodem: $("$thixodem" --version); threads bound to CPUs when they fill them, thread balance measured (the defaults)"
+[[ -n "$one_cpu" ]] && echo "one-worker runs of every code on CPU $one_cpu (taskset)"
 echo "particle-steps/s of the stepping loop; x = thixodem / peer; top z = top particle centre at the end;"
 echo "T(1 s) = torque on the rotor about z at t = 1 s (N m), thixodem / LAMMPS / LIGGGHTS"
 printf "%-7s %-7s %12s %12s %12s %9s %10s   %-26s %s\n" scene workers thixodem LAMMPS LIGGGHTS "x LAMMPS" "x LIGGGHTS" "top z [mm]" "T(1 s) [N m]"
