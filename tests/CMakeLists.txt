@@ -13,3 +13,13 @@ add_subdirectory(dem_io)
 add_test(NAME "module boundaries: kinetics and dem are independent"
          COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/module_boundaries.cmake)
+
+# The peers script's option handling (no LAMMPS needed: refused before anything runs).
+add_test(NAME "bench peers: run_peers.sh refuses an unusable --one-worker-cpu and unknown options with exit status 2"
+         COMMAND bash -c [=[
+           out="$("$0" --thixodem "$1" --one-worker-cpu 99999 2>&1)"; rc=$?
+           [[ $rc -eq 2 && "$out" == *"--one-worker-cpu"* ]] || { echo "rc $rc: $out"; exit 1; }
+           out="$("$0" --thixodem "$1" --no-such-option 2>&1)"; rc=$?
+           [[ $rc -eq 2 && "$out" == *"unknown option --no-such-option"* ]] || { echo "rc $rc: $out"; exit 1; }
+           "$0" --help | grep -q -- "--one-worker-cpu CPU"]=]
+                 ${PROJECT_SOURCE_DIR}/bench/peers/run_peers.sh $<TARGET_FILE:thixodem>)
