@@ -66,6 +66,25 @@ std::size_t chunk_starts(const std::vector<std::vector<std::uint32_t>>& per_chun
   return acc;
 }
 
+// In a parallel region: the row counts (offset[i + 1]) of the calling thread's ranges turned
+// into offsets, each chunk from its first entry start[c] — on the range's own thread, where the
+// pass reads them. Returns the largest count it saw. A barrier must follow before any thread
+// reads a row that starts at another chunk's last offset.
+std::uint32_t counts_to_offsets(const RangeChunks& chunks, const std::vector<std::uint32_t>& start,
+                                std::vector<std::uint32_t>& offset) {
+  std::uint32_t max_count = 0;
+  for (int r = omp_get_thread_num(); r < chunks.ranges(); r += omp_get_num_threads())
+    for (std::size_t c = chunks.first_chunk(r); c < chunks.first_chunk(r + 1); ++c) {
+      std::uint32_t acc = start[c];
+      for (std::size_t i = chunks.begin(c); i < chunks.end(c); ++i) {
+        max_count = std::max(max_count, offset[i + 1]);
+        acc += offset[i + 1];
+        offset[i + 1] = acc;
+      }
+    }
+  return max_count;
+}
+
 // Half of the 26 neighbour offsets: those after (0, 0, 0) in z-major lexicographic order.
 constexpr int kForwardStencil[13][3] = {{1, 0, 0},  {-1, 1, 0}, {0, 1, 0},  {1, 1, 0},  {-1, -1, 1},
                                         {0, -1, 1}, {1, -1, 1}, {-1, 0, 1}, {0, 0, 1},  {1, 0, 1},
@@ -183,16 +202,7 @@ void build_pair_list(const Particles& p, const CellGrid& grid, double skin, cons
   // history carried over from the old list.
 #pragma omp parallel num_threads(nt) reduction(+ : special) reduction(max : max_per_particle)
   {
-    // each range's offsets on its own thread (the pass reads them there)
-    for (int r = omp_get_thread_num(); r < chunks.ranges(); r += omp_get_num_threads())
-      for (std::size_t c = chunks.first_chunk(r); c < chunks.first_chunk(r + 1); ++c) {
-        std::uint32_t acc = scratch.chunk_start[c];
-        for (std::size_t i = chunks.begin(c); i < chunks.end(c); ++i) {
-          max_per_particle = std::max(max_per_particle, out.offset[i + 1]);
-          acc += out.offset[i + 1];
-          out.offset[i + 1] = acc;
-        }
-      }
+    max_per_particle = counts_to_offsets(chunks, scratch.chunk_start, out.offset);
 #pragma omp barrier  // a chunk's first row starts at the offset the chunk before it wrote
     for (std::size_t c = 0; chunks.next(omp_get_thread_num(), c);) {
       const std::vector<std::uint32_t>& buf = scratch.per_chunk[c];
@@ -295,14 +305,7 @@ void build_wall_list(const Particles& p, const std::vector<WallElementWorld>& el
   out.xi.resize(total);
 #pragma omp parallel num_threads(nt)
   {
-    for (int r = omp_get_thread_num(); r < chunks.ranges(); r += omp_get_num_threads())
-      for (std::size_t c = chunks.first_chunk(r); c < chunks.first_chunk(r + 1); ++c) {
-        std::uint32_t acc = scratch.chunk_start[c];
-        for (std::size_t i = chunks.begin(c); i < chunks.end(c); ++i) {
-          acc += out.offset[i + 1];
-          out.offset[i + 1] = acc;
-        }
-      }
+    counts_to_offsets(chunks, scratch.chunk_start, out.offset);
 #pragma omp barrier  // a chunk's first row starts at the offset the chunk before it wrote
     for (std::size_t c = 0; chunks.next(omp_get_thread_num(), c);) {
       const std::vector<std::uint32_t>& buf = scratch.per_chunk[c];

@@ -5,11 +5,11 @@
 // core uses this: range r (contiguous particles, the contact pass's range of thread r) is cut
 // into chunks, large at its front and small at its back; thread r takes its own range's chunks
 // from the front; a thread whose range is done takes the chunks left in another range from its
-// back. Almost every particle is then
-// handled by the core that integrates it and computes its contacts (a line written by the other
-// core costs about 250 ns to read on the benchmark machine, docs/DEM.md §5), and neither core
-// idles while chunks are left (equal static ranges left the faster core waiting; dynamic
-// chunks over the whole index range moved half of every list to the other core's cache).
+// back. Almost every particle is then handled by the core that integrates it and computes its
+// contacts (a line written by the other core costs about 250 ns to read on the benchmark
+// machine, docs/DEM.md §5), and neither core idles while chunks are left (equal static ranges
+// left the faster core waiting; dynamic chunks over the whole index range moved half of every
+// list to the other core's cache).
 //
 // Which thread takes a chunk depends on timing; what a chunk contains does not, so a sweep
 // whose chunks write disjoint outputs gives the same result on any thread count.
@@ -33,6 +33,12 @@
 
 namespace thixodem::dem {
 
+// Whether `bounds` are `ranges` ranges of [0, n): b_0 = 0 <= b_1 <= … <= b_ranges = n.
+inline bool ranges_fit(std::span<const std::uint32_t> bounds, std::size_t n, std::size_t ranges) {
+  return bounds.size() == ranges + 1 && bounds.front() == 0 && bounds.back() == n &&
+         std::is_sorted(bounds.begin(), bounds.end());
+}
+
 // f(b, e) for each of `threads` particle ranges of [0, n), range r on thread r: the ranges of
 // `bounds` (b_0 = 0 <= … <= b_threads = n), or equal ones where bounds do not fit (none yet,
 // or stale). A sweep over per-particle data then stays in the cache of the core that
@@ -41,7 +47,7 @@ template <class F>
 void for_each_range(std::span<const std::uint32_t> bounds, std::size_t n, int threads, F&& f) {
   const int nt = std::max(1, threads);
   const auto nr = static_cast<std::size_t>(nt);
-  const bool given = bounds.size() == nr + 1 && bounds.front() == 0 && bounds.back() == n;
+  const bool given = ranges_fit(bounds, n, nr);
 #pragma omp parallel num_threads(nt) if (nt > 1)
   for (int r = omp_get_thread_num(); r < nt; r += omp_get_num_threads()) {
     const auto k = static_cast<std::size_t>(r);
@@ -54,8 +60,8 @@ class RangeChunks {
   static constexpr std::size_t kMinChunk = 32;  // particles: about 10 us of a list build
   static constexpr std::size_t kShrink = 8;     // each chunk 1/kShrink of what is left
 
-  // Ranges [bounds[r], bounds[r + 1]) of `n` particles; bounds empty or not ending at n:
-  // `ranges` equal ones. One range: one chunk (nothing to share). Each chunk is 1/kShrink of
+  // Ranges [bounds[r], bounds[r + 1]) of `n` particles; bounds that do not fit (ranges_fit:
+  // empty, stale, unsorted): `ranges` equal ones. One range: one chunk (nothing to share). Each chunk is 1/kShrink of
   // what is left of its range (at least kMinChunk): large chunks at the front for the owner,
   // small ones at the back, where the owner ends and the thieves begin, so that neither waits
   // for the other longer than a small chunk (about 8 ln(len / kMinChunk) chunks per range,
@@ -66,7 +72,7 @@ class RangeChunks {
   void reset(std::span<const std::uint32_t> bounds, std::size_t n, int ranges) {
     const auto nr = static_cast<std::size_t>(std::max(1, ranges));
     bounds_.resize(nr + 1);
-    const bool given = bounds.size() == nr + 1 && bounds.front() == 0 && bounds.back() == n;
+    const bool given = ranges_fit(bounds, n, nr);
     for (std::size_t r = 0; r <= nr; ++r) bounds_[r] = given ? bounds[r] : n * r / nr;
     start_.clear();
     range_chunk_.assign(nr + 1, 0);

@@ -74,7 +74,7 @@ TEST_CASE("range chunks: the owner takes its range from the front and a thief fr
   CHECK(k == r1 - 1);
 }
 
-TEST_CASE("range chunks: stale or missing bounds give equal ranges and one range one chunk") {
+TEST_CASE("range chunks: stale or unsorted or missing bounds give equal ranges and one range one chunk") {
   RangeChunks c;
   const std::array<std::uint32_t, 3> stale{0, 500, 900};  // from 900 particles, now 1200
   c.reset(stale, 1200, 2);
@@ -83,6 +83,10 @@ TEST_CASE("range chunks: stale or missing bounds give equal ranges and one range
   c.reset({}, 1200, 3);
   check_cover(c, 1200);
   CHECK(c.begin(c.first_chunk(2)) == 800);
+  const std::array<std::uint32_t, 4> unsorted{0, 900, 500, 1200};
+  c.reset(unsorted, 1200, 3);
+  check_cover(c, 1200);
+  CHECK(c.begin(c.first_chunk(1)) == 400);
   c.reset({}, 1200, 1);
   CHECK(c.count() == 1);
   check_cover(c, 1200);
