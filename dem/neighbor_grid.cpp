@@ -5,6 +5,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
 
 namespace thixodem::dem {
 
@@ -55,6 +58,7 @@ void CellGrid::bin(std::span<const Vec3> x, std::span<const std::uint32_t> range
 namespace {
 
 // start[c] = entries of the chunks before c (from their buffers' sizes); returns the total.
+// The lists index entries with 32 bits: more than 2^32 - 1 entries is refused, not wrapped.
 std::size_t chunk_starts(const std::vector<std::vector<std::uint32_t>>& per_chunk,
                          std::vector<std::uint32_t>& start) {
   start.resize(per_chunk.size());
@@ -63,6 +67,9 @@ std::size_t chunk_starts(const std::vector<std::vector<std::uint32_t>>& per_chun
     start[c] = static_cast<std::uint32_t>(acc);
     acc += per_chunk[c].size();
   }
+  if (acc > std::numeric_limits<std::uint32_t>::max())
+    throw std::length_error("contact list of " + std::to_string(acc) +
+                            " entries: more than the 2^32 - 1 that 32-bit offsets can index");
   return acc;
 }
 

@@ -61,11 +61,11 @@ class RangeChunks {
   static constexpr std::size_t kShrink = 8;     // each chunk 1/kShrink of what is left
 
   // Ranges [bounds[r], bounds[r + 1]) of `n` particles; bounds that do not fit (ranges_fit:
-  // empty, stale, unsorted): `ranges` equal ones. One range: one chunk (nothing to share). Each chunk is 1/kShrink of
-  // what is left of its range (at least kMinChunk): large chunks at the front for the owner,
-  // small ones at the back, where the owner ends and the thieves begin, so that neither waits
-  // for the other longer than a small chunk (about 8 ln(len / kMinChunk) chunks per range,
-  // whatever its length). Halving instead left the thief idle behind the owner's first chunk
+  // empty, stale, unsorted): `ranges` equal ones. One range: one chunk (nothing to share).
+  // Each chunk is 1/kShrink of what is left of its range (at least kMinChunk, but for the
+  // range's tail): large chunks at the front for the owner, small ones at the back, where the
+  // owner ends and the thieves begin, so that neither waits for the other longer than a small
+  // chunk (about 8 ln(len / kMinChunk) chunks per range, whatever its length). Halving instead left the thief idle behind the owner's first chunk
   // whenever a range held more than twice its share of the sweep's work (the list build's cost
   // is not the contact pass's, which cut the ranges: a falling cloud scans cells full of
   // particles it does not touch): 99 us mean end-of-sweep gap vs 12 us.

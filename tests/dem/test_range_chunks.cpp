@@ -118,8 +118,10 @@ TEST_CASE("range chunks: four threads racing take every chunk exactly once") {
 }
 
 TEST_CASE("list build: the same lists and history on 1 to 3 threads and any ranges") {
-  // a settled cloud's particles; lists built from one old list on different thread counts and
-  // ranges (equal, lopsided, stale) must agree entry by entry
+  // a settled cloud's particles; pair and wall lists built from one old list on different
+  // thread counts and ranges (equal, lopsided, empty, stale, unsorted) must agree entry by
+  // entry, with and without a renumbering, with bonded entries carried beyond reach and law
+  // slots
   const ContactParams p{1200.0, 200.0, 0.3, 0.1, 0.4};
   WorldConfig cfg = dem_test::quiet_config(5e-5, Vec3(-0.03, -0.03, -0.01), Vec3(0.03, 0.03, 0.1));
   cfg.gravity = Vec3(0, 0, -9.81);
@@ -141,37 +143,74 @@ TEST_CASE("list build: the same lists and history on 1 to 3 threads and any rang
   w.initialize();
   w.advance(3000);
   const Particles& P = w.particles();
-  const PairList& old = w.pair_list();  // history: touching pairs with ξ != 0
+  PairList old = w.pair_list();  // history: touching pairs with ξ != 0
   REQUIRE(old.entries() > 1000);
+  // bonded entries (carried when beyond reach) and law slots: the special-entry paths
+  for (std::size_t k = 0; k < old.entries(); k += 3) old.state[k] = PairState::bonded;
+  for (std::size_t k = 1; k < old.entries(); k += 7) old.law_slot[k] = 2;
+  old.special = 1;
+  const WallContactList& wall_old = w.wall_list();
+  std::vector<WallSetState> sets;
+  for (std::size_t k = 0; k < 5; ++k) sets.push_back(w.wall_state(k));
   const double skin = 0.4e-3;
   CellGrid grid;
   grid.configure(*cfg.domain_min, *cfg.domain_max, 2 * spec.r_max + skin, 1u << 20);
   grid.bin(P.x);
-  auto build = [&](int threads, std::vector<std::uint32_t> ranges) {
-    PairList out;
-    BuildScratch scratch;
-    std::vector<LostPair> lost;
-    build_pair_list(P, grid, skin, old, {}, out, threads, ranges, scratch, lost);
-    return out;
-  };
-  const PairList ref = build(1, {});
-  REQUIRE(ref.entries() > old.entries() / 2);
   const auto n = static_cast<std::uint32_t>(P.size());
-  const std::vector<std::vector<std::uint32_t>> cuts{
-      {}, {0, n / 2, n}, {0, 40, n}, {0, n - 40, n}, {0, 100, 1000, n}, {0, 0, n / 3, n}, {0, 7, 9}};
-  for (const auto& cut : cuts)
-    for (int threads = 2; threads <= 3; ++threads) {
-      const PairList got = build(threads, cut);
-      CHECK(got.offset == ref.offset);
-      CHECK(got.j == ref.j);
-      CHECK(got.touching == ref.touching);
-      CHECK(got.sqrt_m_eff == ref.sqrt_m_eff);
-      CHECK(got.max_per_particle == ref.max_per_particle);
-      bool same_xi = got.xi.size() == ref.xi.size();
-      for (std::size_t k = 0; same_xi && k < got.xi.size(); ++k) same_xi = got.xi[k] == ref.xi[k];
-      CHECK(same_xi);
-    }
-  std::size_t with_history = 0;
-  for (std::size_t k = 0; k < ref.xi.size(); ++k) with_history += ref.xi[k].squaredNorm() > 0.0;
-  CHECK(with_history > 100);  // the carried history was compared, not only zeros
+  std::vector<std::uint32_t> shuffled(n);  // a renumbering: new index -> old index
+  for (std::uint32_t k = 0; k < n; ++k) shuffled[k] = (k * 7919u) % n;  // 7919 prime, n = 1500
+  std::size_t compared_history = 0, compared_lost = 0;
+  for (const bool renumbered : {false, true}) {
+    CAPTURE(renumbered);
+    const std::span<const std::uint32_t> old_index =
+        renumbered ? std::span<const std::uint32_t>(shuffled) : std::span<const std::uint32_t>();
+    struct Built {
+      PairList pairs;
+      WallContactList walls;
+      std::vector<LostPair> lost;
+    };
+    auto build = [&](int threads, const std::vector<std::uint32_t>& ranges) {
+      Built b;
+      BuildScratch scratch;
+      build_pair_list(P, grid, skin, old, old_index, b.pairs, threads, ranges, scratch, b.lost);
+      build_wall_list(P, w.wall_elements(), sets, skin, wall_old, old_index, b.walls, threads, ranges,
+                      scratch);
+      return b;
+    };
+    auto same_xi = [](const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
+      bool same = a.size() == b.size();
+      for (std::size_t k = 0; same && k < a.size(); ++k) same = a[k] == b[k];
+      return same;
+    };
+    const Built ref = build(1, {});
+    REQUIRE(ref.pairs.entries() > old.entries() / 2);
+    REQUIRE(ref.walls.entries() > 50);
+    const std::vector<std::vector<std::uint32_t>> cuts{
+        {}, {0, n / 2, n}, {0, 40, n}, {0, n - 40, n}, {0, 100, 1000, n}, {0, 0, n / 3, n},
+        {0, n, n, n}, {0, 7, 9}, {0, 900, 600, n}};
+    for (const auto& cut : cuts)
+      for (int threads = 2; threads <= 3; ++threads) {
+        CAPTURE(threads, cut);
+        const Built got = build(threads, cut);
+        CHECK(got.pairs.offset == ref.pairs.offset);
+        CHECK(got.pairs.j == ref.pairs.j);
+        CHECK(got.pairs.state == ref.pairs.state);
+        CHECK(got.pairs.law_slot == ref.pairs.law_slot);
+        CHECK(got.pairs.touching == ref.pairs.touching);
+        CHECK(got.pairs.sqrt_m_eff == ref.pairs.sqrt_m_eff);
+        CHECK(got.pairs.special == ref.pairs.special);
+        CHECK(got.pairs.max_per_particle == ref.pairs.max_per_particle);
+        CHECK(same_xi(got.pairs.xi, ref.pairs.xi));
+        CHECK(got.lost.size() == ref.lost.size());
+        CHECK(got.walls.offset == ref.walls.offset);
+        CHECK(got.walls.element == ref.walls.element);
+        CHECK(got.walls.touching == ref.walls.touching);
+        CHECK(same_xi(got.walls.xi, ref.walls.xi));
+      }
+    for (std::size_t k = 0; k < ref.pairs.xi.size(); ++k) compared_history += ref.pairs.xi[k].squaredNorm() > 0.0;
+    compared_lost += ref.lost.size();
+    CHECK(ref.pairs.special > 100);  // states and slots were carried, not only defaults
+  }
+  CHECK(compared_history > 100);  // the carried history was compared, not only zeros
+  CHECK(compared_lost > 0);       // and pairs that fell out of the list were reported
 }
