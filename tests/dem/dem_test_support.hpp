@@ -6,6 +6,8 @@
 #include <functional>
 #include <numbers>
 
+#include "dem/packing.hpp"
+#include "dem/walls.hpp"
 #include "dem/world.hpp"
 
 namespace dem_test {
@@ -20,6 +22,30 @@ inline constexpr double rho_s1 = 2897.0;  // kg/m³, series 1 (paper §3.2)
 
 inline double mass_of(double r, double rho = rho_s1) {
   return rho * 4.0 / 3.0 * pi * r * r * r;
+}
+
+// A seeded loose packing of `count` spheres, radii in [r_min, r_max], in the box |x|, |y| <=
+// half_width, 0 <= z <= height (m).
+inline thixodem::dem::PackingSpec box_packing(std::size_t count, double r_min, double r_max,
+                                              std::uint64_t seed, double half_width, double height) {
+  thixodem::dem::PackingSpec spec;
+  spec.count = count;
+  spec.r_min = r_min;
+  spec.r_max = r_max;
+  spec.seed = seed;
+  spec.region.box_min = Vec3(-half_width, -half_width, 0.0);
+  spec.region.box_max = Vec3(half_width, half_width, height);
+  return spec;
+}
+
+// The floor z = 0 and four side planes at |x|, |y| = half_width facing inwards.
+inline void add_box_walls(World& w, double half_width) {
+  w.add_wall_set(thixodem::dem::make_plane("floor", Vec3::Zero(), Vec3::UnitZ()));
+  for (int k = 0; k < 4; ++k) {
+    const double a = k * pi / 2;
+    const Vec3 normal(-std::cos(a), -std::sin(a), 0.0);
+    w.add_wall_set(thixodem::dem::make_plane("side" + std::to_string(k), -half_width * normal, normal));
+  }
 }
 
 // No gravity, explicit domain, one thread unless asked; the cost balance of the thread ranges

@@ -56,20 +56,9 @@ TEST_CASE("settling packing: total energy never grows and decays to rest") {
   c.dt_s = 5e-5;
   c.threads = 1;
   World w(c, pp, pw);
-  PackingSpec spec;
-  spec.count = 200;
-  spec.r_min = 1.5e-3;
-  spec.r_max = 3.0e-3;
-  spec.seed = 5;
-  spec.region.box_min = Vec3(-0.015, -0.015, 0.0);
-  spec.region.box_max = Vec3(0.015, 0.015, 0.06);
-  for (const auto& s : random_loose_packing(spec)) w.add_particle(s.x, s.radius, rho_s1);
-  w.add_wall_set(make_plane("floor", Vec3::Zero(), Vec3::UnitZ()));
-  for (int k = 0; k < 4; ++k) {
-    const double a = k * pi / 2;
-    const Vec3 n(-std::cos(a), -std::sin(a), 0.0);
-    w.add_wall_set(make_plane("side" + std::to_string(k), -0.015 * n, n));
-  }
+  for (const auto& s : random_loose_packing(box_packing(200, 1.5e-3, 3.0e-3, 5, 0.015, 0.06)))
+    w.add_particle(s.x, s.radius, rho_s1);
+  add_box_walls(w, 0.015);
   w.initialize();
   const double E0 = w.energies().total();
   double E_prev = E0, max_rise = 0.0;

@@ -20,22 +20,10 @@ World cloud(int threads, std::uint64_t reorder_every) {
   c.gravity = Vec3(0, 0, -9.81);
   c.reorder_interval_steps = reorder_every;
   World w(c, p, p);
-  PackingSpec spec;
-  spec.count = 400;
-  spec.r_min = 1.5e-3;
-  spec.r_max = 3.0e-3;
-  spec.seed = 17;
-  spec.region.box_min = Vec3(-0.02, -0.02, 0.0);
-  spec.region.box_max = Vec3(0.02, 0.02, 0.06);
   Rng rng(99);
-  for (const auto& s : random_loose_packing(spec))
+  for (const auto& s : random_loose_packing(box_packing(400, 1.5e-3, 3.0e-3, 17, 0.02, 0.06)))
     w.add_particle(s.x, s.radius, rho_s1, Vec3(rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1), 0));
-  w.add_wall_set(make_plane("floor", Vec3::Zero(), Vec3::UnitZ()));
-  for (int k = 0; k < 4; ++k) {
-    const double a = k * pi / 2;
-    const Vec3 n(-std::cos(a), -std::sin(a), 0.0);
-    w.add_wall_set(make_plane("side" + std::to_string(k), -0.02 * n, n));
-  }
+  add_box_walls(w, 0.02);
   return w;
 }
 }  // namespace

@@ -126,20 +126,9 @@ TEST_CASE("list build: the same lists and history on 1 to 3 threads and any rang
   WorldConfig cfg = dem_test::quiet_config(5e-5, Vec3(-0.03, -0.03, -0.01), Vec3(0.03, 0.03, 0.1));
   cfg.gravity = Vec3(0, 0, -9.81);
   World w(cfg, p, p);
-  PackingSpec spec;
-  spec.count = 1500;
-  spec.r_min = 1.0e-3;
-  spec.r_max = 2.0e-3;
-  spec.seed = 5;
-  spec.region.box_min = Vec3(-0.02, -0.02, 0.0);
-  spec.region.box_max = Vec3(0.02, 0.02, 0.06);
+  const PackingSpec spec = dem_test::box_packing(1500, 1.0e-3, 2.0e-3, 5, 0.02, 0.06);
   for (const auto& s : random_loose_packing(spec)) w.add_particle(s.x, s.radius, dem_test::rho_s1);
-  w.add_wall_set(make_plane("floor", Vec3::Zero(), Vec3::UnitZ()));
-  for (int k = 0; k < 4; ++k) {
-    const double a = k * dem_test::pi / 2;
-    const Vec3 normal(-std::cos(a), -std::sin(a), 0.0);
-    w.add_wall_set(make_plane("side" + std::to_string(k), -0.02 * normal, normal));
-  }
+  dem_test::add_box_walls(w, 0.02);
   w.initialize();
   w.advance(3000);
   const Particles& P = w.particles();
