@@ -251,7 +251,7 @@ void build_pair_list(const Particles& p, const CellGrid& grid, double skin, cons
     }
   }
 
-out.special = special;
+  out.special = special;
   out.max_per_particle = max_per_particle;
   if (track_lost) {
     // pairs with a law state that fell out of the list (no longer bonded: a pair state or slot

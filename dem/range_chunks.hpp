@@ -26,7 +26,6 @@
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
-#include <memory>
 #include <omp.h>
 #include <span>
 #include <vector>
@@ -37,6 +36,13 @@ namespace thixodem::dem {
 inline bool ranges_fit(std::span<const std::uint32_t> bounds, std::size_t n, std::size_t ranges) {
   return bounds.size() == ranges + 1 && bounds.front() == 0 && bounds.back() == n &&
          std::is_sorted(bounds.begin(), bounds.end());
+}
+
+// Edge r (0 … ranges) of `ranges` ranges of [0, n): bounds[r] when the bounds fit, else that
+// of equal ranges.
+inline std::size_t range_edge(std::span<const std::uint32_t> bounds, bool fit, std::size_t n,
+                              std::size_t ranges, std::size_t r) {
+  return fit ? bounds[r] : n * r / ranges;
 }
 
 // f(b, e) for each of `threads` particle ranges of [0, n), range r on thread r: the ranges of
@@ -51,7 +57,7 @@ void for_each_range(std::span<const std::uint32_t> bounds, std::size_t n, int th
 #pragma omp parallel num_threads(nt) if (nt > 1)
   for (int r = omp_get_thread_num(); r < nt; r += omp_get_num_threads()) {
     const auto k = static_cast<std::size_t>(r);
-    f(given ? bounds[k] : n * k / nr, given ? bounds[k + 1] : n * (k + 1) / nr);
+    f(range_edge(bounds, given, n, nr, k), range_edge(bounds, given, n, nr, k + 1));
   }
 }
 
@@ -65,21 +71,20 @@ class RangeChunks {
   // Each chunk is 1/kShrink of what is left of its range (at least kMinChunk, but for the
   // range's tail): large chunks at the front for the owner, small ones at the back, where the
   // owner ends and the thieves begin, so that neither waits for the other longer than a small
-  // chunk (about 8 ln(len / kMinChunk) chunks per range, whatever its length). Halving instead left the thief idle behind the owner's first chunk
-  // whenever a range held more than twice its share of the sweep's work (the list build's cost
-  // is not the contact pass's, which cut the ranges: a falling cloud scans cells full of
-  // particles it does not touch): 99 us mean end-of-sweep gap vs 12 us.
+  // chunk (about 8 ln(len / kMinChunk) chunks per range, whatever its length). Halving instead
+  // left the thief idle behind the owner's first chunk whenever a range held more than twice
+  // its share of the sweep's work (the list build's cost is not the contact pass's, which cut
+  // the ranges: a falling cloud scans cells full of particles it does not touch): 99 us mean
+  // end-of-sweep gap vs 12 us.
   void reset(std::span<const std::uint32_t> bounds, std::size_t n, int ranges) {
     const auto nr = static_cast<std::size_t>(std::max(1, ranges));
-    bounds_.resize(nr + 1);
     const bool given = ranges_fit(bounds, n, nr);
-    for (std::size_t r = 0; r <= nr; ++r) bounds_[r] = given ? bounds[r] : n * r / nr;
     start_.clear();
     range_chunk_.assign(nr + 1, 0);
     for (std::size_t r = 0; r < nr; ++r) {
       range_chunk_[r] = start_.size();
-      std::size_t b = bounds_[r];
-      const std::size_t e = bounds_[r + 1];
+      std::size_t b = range_edge(bounds, given, n, nr, r);
+      const std::size_t e = range_edge(bounds, given, n, nr, r + 1);
       if (nr == 1) {
         if (b < e) start_.push_back(b);
         continue;
@@ -92,10 +97,7 @@ class RangeChunks {
     }
     range_chunk_[nr] = start_.size();
     start_.push_back(n);
-    if (words_size_ < nr) {
-      words_ = std::make_unique<Word[]>(nr);
-      words_size_ = nr;
-    }
+    if (words_.size() < nr) words_ = std::vector<Word>(nr);  // atomics: built anew, not resized
     rearm();
   }
 
@@ -108,8 +110,9 @@ class RangeChunks {
   std::size_t count() const { return start_.size() - 1; }  // chunks, in index order
   std::size_t begin(std::size_t c) const { return start_[c]; }
   std::size_t end(std::size_t c) const { return start_[c + 1]; }
-  int ranges() const { return static_cast<int>(bounds_.size()) - 1; }
-  std::size_t first_chunk(int r) const { return range_chunk_[static_cast<std::size_t>(r)]; }  // of range r; r = ranges(): count()
+  int ranges() const { return static_cast<int>(range_chunk_.size()) - 1; }
+  // the first chunk of range r (r = ranges(): count())
+  std::size_t first_chunk(int r) const { return range_chunk_[static_cast<std::size_t>(r)]; }
 
   // The next chunk for thread t: its own range's front, else the back of the next range
   // (in ring order) that has chunks left; false when every chunk is taken.
@@ -144,11 +147,9 @@ class RangeChunks {
     }
   }
 
-  std::vector<std::size_t> bounds_;
   std::vector<std::size_t> start_;        // first particle of each chunk, then n
   std::vector<std::size_t> range_chunk_;  // first chunk of each range, then count()
-  std::unique_ptr<Word[]> words_;
-  std::size_t words_size_ = 0;
+  std::vector<Word> words_;               // one per range (at least)
 };
 
 }  // namespace thixodem::dem
