@@ -13,9 +13,12 @@
 // threads are bound to CPUs — one thread on each of the other N − 1 CPUs: the virtual CPUs of a
 // shared host are often not equally fast (on the benchmark machine one ran 1.4× slower than
 // the other for minutes), and then N threads can at best reach Σ_c speed_c / speed_0, the
-// machine's "capacity". Prints one table row per block and, for the fall (the first 4000
-// steps) and the settled bed, each N-thread world's speed-up and its efficiency against that
-// capacity.
+// machine's "capacity". Also (when bound) one more one-thread world per CPU, advanced all at
+// the same time, each on its CPU: the capacity while every CPU is busy ("busy": a guest's CPUs
+// share caches, memory and the host's other cores, so two busy CPUs may each run slower than
+// one alone, and N threads cannot beat that). Prints one table row per block and, for the
+// fall (the first 4000 steps) and the settled bed, each N-thread world's speed-up and its
+// efficiency against both capacities.
 #include <pthread.h>
 #include <sched.h>
 
@@ -26,6 +29,7 @@
 #include <limits>
 #include <memory>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "dem/standard_scenes.hpp"
@@ -39,6 +43,7 @@ struct Runner {
   std::string name;
   std::unique_ptr<World> world;
   int cpu = -1;  // one-thread worlds on another CPU: the calling thread moves there for its blocks
+  bool concurrent = false;  // one of the worlds advanced together, one per CPU
   std::vector<double> best, sum;
 };
 
@@ -112,15 +117,22 @@ int main(int argc, char** argv) {
       c.balance = b;
       add(std::to_string(threads) + " threads, " + to_string(b), c, -1);
     }
-    if (pinning.pinned)
+    if (pinning.pinned) {
       for (std::size_t t = 1; t < pinning.cpus.size(); ++t)
         add("1 thread, CPU " + std::to_string(pinning.cpus[t]), standard_config(s, 1),
             pinning.cpus[t]);
+      for (std::size_t t = 0; t < pinning.cpus.size(); ++t) {
+        add("1 thread, CPU " + std::to_string(pinning.cpus[t]) + ", all busy", standard_config(s, 1),
+            pinning.cpus[t]);
+        round.back().concurrent = true;
+      }
+    }
     if (runners.empty())
       for (const Runner& q : round) {
         Runner keep;
         keep.name = q.name;
         keep.cpu = q.cpu;
+        keep.concurrent = q.concurrent;
         keep.best.assign(n_blocks, std::numeric_limits<double>::infinity());
         keep.sum.assign(n_blocks, 0.0);
         runners.push_back(std::move(keep));
@@ -129,9 +141,31 @@ int main(int argc, char** argv) {
     for (std::size_t b = 0; b < n_blocks; ++b) {
       const auto k = static_cast<std::uint64_t>(std::min(block, steps - done));
       // rotate which world goes first, so a slow spell does not always hit the same one
+      bool together_done = false;
       for (std::size_t q0 = 0; q0 < round.size(); ++q0) {
         const std::size_t q = (q0 + b) % round.size();
         Runner& run = round[q];
+        if (run.concurrent) {  // the first one in this rotation advances them all, each on its CPU
+          if (together_done) continue;
+          together_done = true;
+          std::vector<double> took(round.size(), 0.0);
+          std::vector<std::thread> team;
+          for (std::size_t c = 0; c < round.size(); ++c)
+            if (round[c].concurrent)
+              team.emplace_back([&, c] {
+                bind_calling_thread(round[c].cpu);
+                const auto t0 = clock::now();
+                round[c].world->advance(k);
+                took[c] = std::chrono::duration<double>(clock::now() - t0).count();
+              });
+          for (std::thread& th : team) th.join();
+          for (std::size_t c = 0; c < round.size(); ++c)
+            if (round[c].concurrent) {
+              runners[c].best[b] = std::min(runners[c].best[b], took[c]);
+              runners[c].sum[b] += took[c];
+            }
+          continue;
+        }
         if (run.cpu >= 0) bind_calling_thread(run.cpu);
         const auto t0 = clock::now();
         run.world->advance(k);
@@ -171,17 +205,24 @@ int main(int argc, char** argv) {
     std::printf("\n");
   }
   // capacity: N one-thread worlds, one per CPU, would do Σ_c 1/t_c of the work per second
+  // and while all are busy: Σ_c 1/t_c of the worlds advanced together
   auto report = [&](const char* what, const std::vector<double>& t) {
     if (!(t[0] > 0.0)) return;
-    double capacity = 1.0;  // in units of CPU 0's speed
-    for (std::size_t q = 1 + n_multi; q < runners.size(); ++q) capacity += t[0] / t[q];
+    double capacity = 1.0, busy = 0.0;  // in units of CPU 0's speed
+    for (std::size_t q = 1 + n_multi; q < runners.size(); ++q)
+      (runners[q].concurrent ? busy : capacity) += t[0] / t[q];
+    const bool with_capacity = runners.size() > 1 + n_multi;
     std::printf("%-20s", what);
     for (std::size_t m = 1; m <= n_multi; ++m) {
       const double speedup = t[0] / t[m];
       std::printf("  %s: %.3fx", runners[m].name.c_str(), speedup);
-      if (runners.size() > 1 + n_multi) std::printf(" = %.0f %% of capacity", 100.0 * speedup / capacity);
+      if (with_capacity)
+        std::printf(" = %.0f %% of capacity, %.0f %% of busy", 100.0 * speedup / capacity,
+                    100.0 * speedup / busy);
     }
-    if (runners.size() > 1 + n_multi) std::printf("; capacity %.3fx (one-thread speed of each CPU)", capacity);
+    if (with_capacity)
+      std::printf("; capacity %.3fx (each CPU's one-thread speed alone), busy %.3fx (all CPUs at once)",
+                  capacity, busy);
     std::printf("\n");
   };
   report("fall (to step 4000):", fall);
