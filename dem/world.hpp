@@ -153,6 +153,8 @@ class World {
   int threads() const { return threads_; }
   // the threads' shares of the contact pass cost (equal, or as the measured balance set them)
   const std::vector<double>& range_shares() const { return range_share_; }
+  // the threads' particle ranges (every sweep): range r is [pass_ranges()[r], pass_ranges()[r + 1])
+  std::span<const std::uint32_t> pass_ranges() const { return pass_begin_; }
   std::uint64_t rebalance_count() const { return rebalances_; }
   const ContactParams& particle_params() const { return pp_; }
   const ContactParams& wall_params() const { return pw_; }
@@ -261,6 +263,8 @@ class World {
   std::vector<std::uint32_t> load_j_;
   void build_ghost_lists();
   void pull_ghost_loads(int range);
+  // the renumbering's order with each range's edge particles grouped at its ends
+  void group_range_edges(std::vector<std::pair<std::uint64_t, std::uint32_t>>& keyed) const;
   double pass_cost(std::size_t i) const {  // the contact pass's work for particle i
     return 1.0 + (pairs_.offset[i + 1] - pairs_.offset[i]) +
            2.0 * (wall_contacts_.offset[i + 1] - wall_contacts_.offset[i]);

@@ -63,7 +63,11 @@ void World::rebuild_lists(bool allow_reorder) {
   grid_.bin(p_.x, pass_begin_, threads_);
   std::vector<std::uint32_t> old_index;
   const bool first = rebuilds_ == 0;
-  if (allow_reorder && (first || step_ - last_reorder_step_ >= config_.reorder_interval_steps)) {
+  // with several ranges the second rebuild renumbers too: the first has no lists yet to find
+  // the ranges' edges by (group_range_edges)
+  const bool regroup = threads_ > 1 && rebuilds_ == 1;
+  if (allow_reorder &&
+      (first || regroup || step_ - last_reorder_step_ >= config_.reorder_interval_steps)) {
     // Morton (Z-order) of the cells: neighbours in all three directions stay close in memory
     // (cell order with x fastest puts the particles of the next z layer a whole layer away:
     // 2× slower per particle-step from 1e5 particles on, where the arrays leave the cache)
@@ -76,6 +80,7 @@ void World::rebuild_lists(bool allow_reorder) {
                                             static_cast<std::uint32_t>(k)};
     }
     std::sort(keyed.begin(), keyed.end());
+    if (threads_ > 1 && !first) group_range_edges(keyed);
     bool identity = true;
     for (std::size_t k = 0; k < n && identity; ++k) identity = keyed[k].second == k;
     last_reorder_step_ = step_;
@@ -219,6 +224,48 @@ void World::pull_ghost_loads(int r) {
       T[gl[s]] += Tb[s];
     }
   }
+}
+
+// Within the ranges the new Morton order will be cut into (the current shares of the current
+// lists' pass cost, as partition_ranges will cut), the particles with a listed partner in a
+// lower range first and those with one in a higher range last, each group in Morton order. A
+// range's pass reads the state of its ghosts (its partners in other ranges) every step, just
+// after their owner's core wrote it; in plain Morton order they are spread through the
+// neighbour range, about one per cache line, and each line crosses between the cores (≈ 250 ns
+// here). Grouped at the range's edge they fill whole lines: 2.7 per line of a Vec3 array.
+// Two threads, benchmark scene: the two ranges' passes took 11 % more than one thread's pass
+// in plain Morton order, 7 % grouped (docs/DEM.md §8). A deterministic function of the state
+// and the shares (the cost balance stays a pure function of the input).
+void World::group_range_edges(std::vector<std::pair<std::uint64_t, std::uint32_t>>& keyed) const {
+  const std::size_t n = keyed.size();
+  const auto nt = static_cast<std::size_t>(threads_);
+  if (pairs_.offset.size() != n + 1 || range_share_.size() != nt) return;
+  std::vector<std::uint32_t> range_of(n);
+  const double total = total_pass_cost();
+  double acc = 0.0, cut = total * range_share_[0];
+  std::size_t t = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::uint32_t i = keyed[k].second;
+    while (t + 1 < nt && acc >= cut) cut += total * range_share_[++t];
+    range_of[i] = static_cast<std::uint32_t>(t);
+    acc += pass_cost(i);
+  }
+  std::vector<std::uint8_t> group(n, 1);  // 0: next to a lower range, 1: inside, 2: next to a higher
+  auto mark = [&](std::uint32_t a, std::uint32_t b) {
+    if (range_of[b] < range_of[a]) group[a] = 0;
+    else if (group[a] == 1) group[a] = 2;
+  };
+  for (std::uint32_t i = 0; i < n; ++i)
+    for (std::uint32_t e = pairs_.offset[i]; e < pairs_.offset[i + 1]; ++e) {
+      const std::uint32_t j = pairs_.j[e];
+      if (range_of[i] == range_of[j]) continue;
+      mark(i, j);
+      mark(j, i);
+    }
+  std::stable_sort(keyed.begin(), keyed.end(), [&](const auto& a, const auto& b) {
+    const std::uint32_t ra = range_of[a.second], rb = range_of[b.second];
+    return ra != rb ? ra < rb : group[a.second] < group[b.second];
+  });
 }
 
 }  // namespace thixodem::dem

@@ -150,3 +150,66 @@ TEST_CASE("random loose packing: seeded, reproducible, no overlaps, inside the r
   spec.count = 20000;
   CHECK_THROWS_WITH(random_loose_packing(spec), Catch::Contains("solid fraction reached"));
 }
+
+namespace {
+// How spread out through range r its edge particles are (those with a listed partner in
+// another range): the index span they occupy at the range's ends, over their count (1: packed
+// at the ends; about 1 / (their share of the range) when spread through it).
+struct EdgeSpread {
+  std::size_t edge = 0, span = 0, size = 0;
+};
+EdgeSpread edge_spread(const World& w, int r) {
+  const auto ranges = w.pass_ranges();
+  const std::uint32_t lo = ranges[r], hi = ranges[r + 1];
+  const auto& L = w.pair_list();
+  auto range_of = [&](std::uint32_t i) {
+    int q = 0;
+    while (i >= ranges[q + 1]) ++q;
+    return q;
+  };
+  std::vector<std::uint8_t> lower(hi - lo, 0), upper(hi - lo, 0);
+  for (std::uint32_t i = 0; i + 1 < L.offset.size(); ++i)
+    for (std::uint32_t k = L.offset[i]; k < L.offset[i + 1]; ++k) {
+      const std::uint32_t j = L.j[k];
+      const int ri = range_of(i), rj = range_of(j);
+      if (ri == rj) continue;
+      for (const auto& [a, ra, rb] : {std::tuple{i, ri, rj}, std::tuple{j, rj, ri}})
+        if (ra == r) (rb < r ? lower : upper)[a - lo] = 1;
+    }
+  EdgeSpread s;
+  s.size = hi - lo;
+  // the lower edge runs from lo to its last particle, the upper one from its first to hi
+  std::size_t last_lower = 0, first_upper = s.size;
+  for (std::size_t k = 0; k < s.size; ++k) {
+    if (lower[k]) {
+      ++s.edge;
+      last_lower = k + 1;
+    } else if (upper[k]) {
+      ++s.edge;
+      first_upper = std::min(first_upper, k);
+    }
+  }
+  s.span = last_lower + (s.size - first_upper);
+  return s;
+}
+}  // namespace
+
+TEST_CASE("two threads: the particles on a range's edge are numbered at its ends") {
+  // The renumbering groups each range's particles with partners in another range at the
+  // range's ends (their state is read by the other core every step: whole cache lines of them
+  // cross instead of one particle per line). Measured right after a renumbering (one at every
+  // rebuild): the edge particles fill the ends of each range; in plain Morton order they are
+  // spread through it (here over 2.4x and 3.5x their count).
+  World two = cloud(2, 1);
+  two.initialize();
+  two.advance(1500);
+  REQUIRE(two.reorder_count() > 3);
+  REQUIRE(two.pass_ranges().size() == 3);
+  for (int r = 0; r < 2; ++r) {
+    const EdgeSpread s = edge_spread(two, r);
+    INFO("range " << r << ": " << s.edge << " edge particles of " << s.size << " over " << s.span);
+    REQUIRE(s.edge > 10);          // a real boundary
+    CHECK(s.edge < s.size / 2);    // and a real interior
+    CHECK(s.span < 2 * s.edge);    // packed at the ends (a list rebuilt since may add a few)
+  }
+}
