@@ -42,7 +42,9 @@ struct WorldConfig {
   double dt_s = 0.0;       // requested step; 0 = dt_safety × critical step
   double dt_safety = 0.2;  // fraction of the critical step used when dt_s = 0
   double skin_m = 0.0;     // Verlet skin; 0 = half the smallest radius
-  std::uint64_t reorder_interval_steps = 1000;  // renumber in cell order at most this often
+  // renumber in cell order at most this often (and, with several threads, at the second
+  // rebuild too: the first one has no lists to find the ranges' edges by, docs/DEM.md §5)
+  std::uint64_t reorder_interval_steps = 1000;
   int threads = 0;                              // 0 = omp_get_max_threads()
   // How the particles are split between the threads (the contiguous ranges of every sweep):
   // by the contact pass's cost (a run is then a pure function of its input for a given thread

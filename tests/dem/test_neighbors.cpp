@@ -200,16 +200,21 @@ TEST_CASE("two threads: the particles on a range's edge are numbered at its ends
   // cross instead of one particle per line). Measured right after a renumbering (one at every
   // rebuild): the edge particles fill the ends of each range; in plain Morton order they are
   // spread through it (here over 2.4x and 3.5x their count).
-  World two = cloud(2, 1);
-  two.initialize();
-  two.advance(1500);
-  REQUIRE(two.reorder_count() > 3);
-  REQUIRE(two.pass_ranges().size() == 3);
-  for (int r = 0; r < 2; ++r) {
-    const EdgeSpread s = edge_spread(two, r);
-    INFO("range " << r << ": " << s.edge << " edge particles of " << s.size << " over " << s.span);
-    REQUIRE(s.edge > 10);          // a real boundary
-    CHECK(s.edge < s.size / 2);    // and a real interior
-    CHECK(s.span < 2 * s.edge);    // packed at the ends (a list rebuilt since may add a few)
+  // Three threads: the middle range has edges on both sides (a particle next to both goes
+  // with the lower one); most of its particles are edge particles, so no interior check there.
+  for (const int threads : {2, 3}) {
+    World w = cloud(threads, 1);
+    w.initialize();
+    w.advance(1500);
+    REQUIRE(w.reorder_count() > 3);
+    REQUIRE(w.pass_ranges().size() == static_cast<std::size_t>(threads) + 1);
+    for (int r = 0; r < threads; ++r) {
+      const EdgeSpread s = edge_spread(w, r);
+      INFO(threads << " threads, range " << r << ": " << s.edge << " edge particles of " << s.size
+                   << " over " << s.span);
+      REQUIRE(s.edge > 10);                                    // a real boundary
+      if (r == 0 || r == threads - 1) CHECK(s.edge < s.size / 2);  // and a real interior
+      CHECK(s.span < 2 * s.edge);  // packed at the ends (a list rebuilt since may add a few)
+    }
   }
 }

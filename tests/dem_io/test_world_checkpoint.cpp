@@ -123,18 +123,19 @@ void require_bit_identical(const World& a, const World& b) {
   }
 }
 
-void check_restart_is_bit_identical(int threads) {
+// Stopped after `first_steps`, then N more.
+void check_restart_is_bit_identical(int threads, std::uint64_t first_steps = 100) {
   const std::string text = moving_walls_scene();
   constexpr std::uint64_t N = 100;
   const auto uninterrupted = build(text, threads);
-  uninterrupted->advance(2 * N);
+  uninterrupted->advance(first_steps + N);
 
   const auto first = build(text, threads);
-  first->advance(N);
+  first->advance(first_steps);
   const thixodem::dem::WorldCheckpoint ck = first->checkpoint();
   const auto resumed = build(text, threads);  // a fresh world: its own packing, lists, t = 0
   resumed->restore(ck);
-  REQUIRE(resumed->step_count() == N);
+  REQUIRE(resumed->step_count() == first_steps);
   resumed->advance(N);
 
   // the window after the restart exercised what the checkpoint must carry
@@ -158,6 +159,21 @@ TEST_CASE("a world restored from a checkpoint continues bit-identically on one t
 
 TEST_CASE("a world restored from a checkpoint continues bit-identically on two threads") {
   check_restart_is_bit_identical(2);
+}
+
+TEST_CASE("two threads: a checkpoint taken before the second rebuild continues bit-identically") {
+  // with several threads the second rebuild renumbers (grouping each range's edge particles,
+  // docs/DEM.md §5): decided from the restored rebuild count, so a restart just before it
+  // must renumber at the same step
+  const auto probe = build(moving_walls_scene(), 2);
+  std::uint64_t before_second = 0;
+  while (probe->rebuild_count() < 2 && probe->step_count() < 1000) {
+    before_second = probe->step_count();
+    probe->advance(1);
+  }
+  REQUIRE(probe->rebuild_count() == 2);
+  REQUIRE(before_second >= 1);
+  check_restart_is_bit_identical(2, before_second);
 }
 
 TEST_CASE("a checkpoint restored on another thread count continues within rounding") {
