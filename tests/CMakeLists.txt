@@ -23,3 +23,11 @@ add_test(NAME "bench peers: run_peers.sh refuses an unusable --one-worker-cpu an
            [[ $rc -eq 2 && "$out" == *"unknown option --no-such-option"* ]] || { echo "rc $rc: $out"; exit 1; }
            "$0" --help | grep -q -- "--one-worker-cpu CPU"]=]
                  ${PROJECT_SOURCE_DIR}/bench/peers/run_peers.sh $<TARGET_FILE:thixodem>)
+# Its median of repeated runs: the middle value, or the mean of the middle two.
+add_test(NAME "bench peers: run_peers.sh takes the median of an odd or even count of runs"
+         COMMAND bash -c [=[
+           for c in "1.5:1 2" "2.0:3 1 2" "2.5:4 1 3 2" "7.0:7" "nan:nan"; do
+             got="$("$0" --median ${c#*:})"
+             [[ "$got" == "${c%%:*}" ]] || { echo "median of ${c#*:}: $got, expected ${c%%:*}"; exit 1; }
+           done]=]
+                 ${PROJECT_SOURCE_DIR}/bench/peers/run_peers.sh)

@@ -9,10 +9,12 @@
 #
 #   bench/peers/run_peers.sh [--thixodem PATH] [--steps N] [--scene settle|rotor|both]
 #                            [--workers "1 2"] [--repeats R] [--one-worker-cpu CPU]
+#   bench/peers/run_peers.sh --median X [X ...]   (prints the median this script uses, exits)
 #
 # Defaults: the thixodem of build/ (or $THIXODEM), 20000 steps, both scenes, 1 and 2 workers,
-# 1 repeat (with R > 1 each figure is the median of R runs). The machine is noisy (±15 %
-# between runs, bench-scene.md): only ratios measured in one run count; keep `uptime` < 1.5.
+# 1 repeat (with R > 1 each figure is the median of R runs: of an even count, the mean of the
+# middle two). The machine is noisy (±15 % between runs, bench-scene.md): only ratios measured
+# in one run count; keep `uptime` < 1.5.
 # --one-worker-cpu CPU runs every code's one-worker runs on that CPU (taskset): on a guest
 # whose virtual CPUs are not equally fast (bench/RESULTS.md) the kernel otherwise puts each
 # run on either, and the one-worker ratio measures the placement as much as the codes.
@@ -26,6 +28,13 @@ scenes="settle rotor"
 workers="1 2"
 repeats=1
 one_cpu=""
+py=/usr/bin/python3
+median() {
+  "$py" -c 'import sys
+v = sorted(float(x) for x in sys.argv[1:] if x != "nan")
+n = len(v)
+print("nan" if n == 0 else v[n // 2] if n % 2 else 0.5 * (v[n // 2 - 1] + v[n // 2]))' "$@"
+}
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --thixodem) thixodem="$2"; shift 2 ;;
@@ -34,13 +43,13 @@ while [[ $# -gt 0 ]]; do
     --workers) workers="$2"; shift 2 ;;
     --repeats) repeats="$2"; shift 2 ;;
     --one-worker-cpu) one_cpu="$2"; shift 2 ;;
-    -h|--help) sed -n '2,20p' "$0"; exit 0 ;;
+    --median) shift; median "$@"; exit 0 ;;
+    -h|--help) sed -n '2,/^set -euo/p' "$0" | sed '$d'; exit 0 ;;
     *) echo "run_peers.sh: unknown option $1" >&2; exit 2 ;;
   esac
 done
 [[ -x "$thixodem" ]] || { echo "run_peers.sh: no thixodem executable at $thixodem (--thixodem PATH)" >&2; exit 2; }
 thixodem="$(cd "$(dirname "$thixodem")" && pwd)/$(basename "$thixodem")"
-py=/usr/bin/python3
 if [[ -n "$one_cpu" ]]; then
   command -v taskset >/dev/null || { echo "run_peers.sh: --one-worker-cpu needs taskset (util-linux)" >&2; exit 2; }
   taskset -c "$one_cpu" true 2>/dev/null || { echo "run_peers.sh: --one-worker-cpu $one_cpu: not a CPU this process may use" >&2; exit 2; }
@@ -82,7 +91,6 @@ function tri(ax,ay,az, bx,by,bz, cx,cy,cz,   ux,uy,uz,vx,vy,vz,nx,ny,nz,l) {
   print " endloop\nendfacet";
 }' > rotor.stl
 
-median() { "$py" -c 'import sys; v=sorted(float(x) for x in sys.argv[1:] if x!="nan"); print(v[len(v)//2] if v else "nan")' "$@"; }
 
 # particle-steps/s of thixodem (stepping loop), the top particle centre in mm, the rotor torque
 # about z at t = 1 s in N m (nan without a rotor or with fewer than 10000 steps)
