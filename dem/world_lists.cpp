@@ -32,6 +32,26 @@ std::uint64_t morton3(std::uint32_t x, std::uint32_t y, std::uint32_t z) {
 }
 
 std::string g(double x) { return format_number(x); }
+
+// The cut of `ranges` ranges over n particles taken in some order (cost(k): the pass cost of
+// the k-th): begin[r] = the position where the cumulative cost reaches the shares of the
+// ranges before r (begin[0] = 0, begin[ranges] = n). partition_ranges cuts the index order;
+// group_range_edges cuts a renumbering's order the same way, to know where the cut will fall.
+template <class Cost>
+void cut_by_shares(std::size_t n, std::size_t ranges, const std::vector<double>& shares, double total,
+                   Cost cost, std::vector<std::uint32_t>& begin) {
+  begin.assign(ranges + 1, static_cast<std::uint32_t>(n));
+  begin[0] = 0;
+  double acc = 0.0, cut = total * shares[0];
+  std::size_t t = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    while (t + 1 < ranges && acc >= cut) {
+      begin[++t] = static_cast<std::uint32_t>(k);
+      cut += total * shares[t];
+    }
+    acc += cost(k);
+  }
+}
 }  // namespace
 
 void World::rebuild_lists(bool allow_reorder) {
@@ -119,20 +139,8 @@ void World::rebuild_lists(bool allow_reorder) {
 // particle + 1 per pair entry + 2 per wall entry: the contact pass's work) reaches each
 // range's share of the total (equal shares, or those rebalance_ranges measured).
 void World::partition_ranges() {
-  const std::size_t n = p_.size();
-  const auto nt = static_cast<std::size_t>(threads_);
-  pass_begin_.assign(nt + 1, static_cast<std::uint32_t>(n));
-  pass_begin_[0] = 0;
-  const double total = total_pass_cost();
-  double acc = 0.0, cut = total * range_share_[0];
-  std::size_t t = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    while (t + 1 < nt && acc >= cut) {
-      pass_begin_[++t] = static_cast<std::uint32_t>(i);
-      cut += total * range_share_[t];
-    }
-    acc += pass_cost(i);
-  }
+  cut_by_shares(p_.size(), static_cast<std::size_t>(threads_), range_share_, total_pass_cost(),
+                [&](std::size_t i) { return pass_cost(i); }, pass_begin_);
   sum_range_costs();
   build_ghost_lists();
 }
@@ -240,16 +248,12 @@ void World::group_range_edges(std::vector<std::pair<std::uint64_t, std::uint32_t
   const std::size_t n = keyed.size();
   const auto nt = static_cast<std::size_t>(threads_);
   if (pairs_.offset.size() != n + 1 || range_share_.size() != nt) return;
-  std::vector<std::uint32_t> range_of(n);
-  const double total = total_pass_cost();
-  double acc = 0.0, cut = total * range_share_[0];
-  std::size_t t = 0;
-  for (std::size_t k = 0; k < n; ++k) {
-    const std::uint32_t i = keyed[k].second;
-    while (t + 1 < nt && acc >= cut) cut += total * range_share_[++t];
-    range_of[i] = static_cast<std::uint32_t>(t);
-    acc += pass_cost(i);
-  }
+  std::vector<std::uint32_t> begin, range_of(n);
+  cut_by_shares(n, nt, range_share_, total_pass_cost(),
+                [&](std::size_t k) { return pass_cost(keyed[k].second); }, begin);
+  for (std::size_t r = 0; r < nt; ++r)
+    for (std::size_t k = begin[r]; k < begin[r + 1]; ++k)
+      range_of[keyed[k].second] = static_cast<std::uint32_t>(r);
   std::vector<std::uint8_t> group(n, 1);  // 0: next to a lower range, 1: inside, 2: next to a higher
   auto mark = [&](std::uint32_t a, std::uint32_t b) {
     if (range_of[b] < range_of[a]) group[a] = 0;
