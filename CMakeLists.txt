@@ -66,6 +66,7 @@ add_subdirectory(kinetics)
 add_subdirectory(dem)
 add_subdirectory(coupling)
 add_subdirectory(io)
+add_subdirectory(driver)
 add_subdirectory(app)
 
 include(CTest)

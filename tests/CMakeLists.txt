@@ -8,6 +8,7 @@ add_subdirectory(cli)
 add_subdirectory(coupling)
 add_subdirectory(dem_physics)
 add_subdirectory(dem_io)
+add_subdirectory(coupled)
 
 # Module boundaries: kinetics and dem never include each other; only coupling sees both.
 add_test(NAME "module boundaries: kinetics and dem are independent"
