@@ -11,6 +11,7 @@ add_library(thixodem_io
   scene_dem.cpp            # O: DEM scene format (docs/DEM_IO.md) -> dem::World
   dem_output.cpp           # O: DIR/dem.h5 + dem.xdmf + dem_timeseries.csv, the run loop
   bonds_clumps_h5.cpp      # B2: bonds, break log and clumps in snapshots; their checkpoint
+  scene_coupled.cpp        # the scene of a coupled run (docs/SCENARIO.md)
   dem_checkpoint.cpp       # DIR/checkpoint.h5 (world + run history), restart, the run loop with checkpoints
 )
 target_include_directories(thixodem_io PUBLIC ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/generated)

@@ -152,6 +152,26 @@ Segment read_segment(TableReader& s, std::vector<std::string>& assumptions) {
 
 }  // namespace
 
+kinetics::KineticParameters read_kinetic_parameters(TableReader& root, std::optional<int>& series) {
+  KineticParameters p;
+  // series = 1|2|3: start from the paper's mortar (Tables 2 and 4); [mortar] keys override.
+  if (auto s = root.optional_integer("series",
+                                     NumberRange::closed(1, 3).described_as("1, 2 or 3 (Tables 2-4)"))) {
+    series = static_cast<int>(*s);
+    p = kinetics::paper_series(*series);
+  }
+  const std::string units = root.string_or("units", "si", {"si", "paper-table"});
+  p.units = units == "si" ? UnitReading::si : UnitReading::paper_table;
+
+  if (auto m = root.optional_table("mortar")) {
+    read_mortar(*m, p, series.has_value());
+  } else if (!series) {
+    throw InputError(root.file(), root.line(), "mortar",
+                     "missing required table [mortar]; expected a [mortar] table or series = 1, 2 or 3");
+  }
+  return p;
+}
+
 double shear_rate_from_rpm(double rpm) { return 2.0 * (2.0 * std::numbers::pi * rpm / 60.0); }
 
 KineticsScenario parse_kinetics_scenario(std::string text, std::string source_name) {
@@ -170,21 +190,7 @@ KineticsScenario parse_kinetics_scenario(std::string text, std::string source_na
     }
   }
 
-  // series = 1|2|3: start from the paper's mortar (Tables 2 and 4); [mortar] keys override.
-  if (auto s = root.optional_integer("series",
-                                     NumberRange::closed(1, 3).described_as("1, 2 or 3 (Tables 2-4)"))) {
-    sc.series = static_cast<int>(*s);
-    sc.parameters = kinetics::paper_series(*sc.series);
-  }
-  const std::string units = root.string_or("units", "si", {"si", "paper-table"});
-  sc.parameters.units = units == "si" ? UnitReading::si : UnitReading::paper_table;
-
-  if (auto m = root.optional_table("mortar")) {
-    read_mortar(*m, sc.parameters, sc.series.has_value());
-  } else if (!sc.series) {
-    throw InputError(sc.source_name, root.line(), "mortar",
-                     "missing required table [mortar]; expected a [mortar] table or series = 1, 2 or 3");
-  }
+  sc.parameters = read_kinetic_parameters(root, sc.series);
 
   if (auto ode = root.optional_table("ode")) {
     reject_top_level_keys(*ode);

@@ -44,6 +44,12 @@ struct KineticsScenario {
   std::vector<std::string> assumptions;  // e.g. the rpm -> shear-rate conversion, when used
 };
 
+class TableReader;
+// The mortar of a scenario's root table: `series` (1, 2, 3: the paper's Tables 2 and 4, then
+// [mortar] keys override) and/or a [mortar] table, and `units`; sets `series` when given. Shared
+// by kinetics scenarios and coupled scenes. Throws io::InputError.
+kinetics::KineticParameters read_kinetic_parameters(TableReader& root, std::optional<int>& series);
+
 // Reads and validates a scenario file. Throws io::InputError on any problem.
 KineticsScenario read_kinetics_scenario(const std::filesystem::path& file);
 // Same, from text; `source_name` names the "file" in messages.

@@ -1,0 +1,258 @@
+#include "io/scene_coupled.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <sstream>
+
+#include "io/input_error.hpp"
+#include "io/scenario_kinetics.hpp"
+#include "io/scene_dem.hpp"
+#include "io/toml_reader.hpp"
+
+namespace thixodem::io {
+namespace {
+
+constexpr double mm = 1e-3;
+constexpr double deg = std::numbers::pi / 180.0;
+
+// Table 3 per series (particle springs, read as N/m), §3.2 densities, Table 2 Δt test times.
+struct SeriesDefaults {
+  double k_n, k_s, density;
+  std::vector<double> rest_min;
+};
+SeriesDefaults series_defaults(int series) {
+  switch (series) {
+    case 1: return {1200.0, 200.0, 2897.0, {0.0, 5.0, 10.0}};
+    case 2: return {50.0, 20.0, 2628.0, {0.0, 5.0, 10.0}};
+    default: return {35.0, 15.0, 2743.0, {0.0, 10.0, 20.0, 30.0}};
+  }
+}
+
+dem::ContactParams contact_or(TableReader& t, const dem::ContactParams& d) {
+  const NumberRange stiff = NumberRange::positive().described_as("a stiffness > 0 (N/m)");
+  const NumberRange damping =
+      NumberRange{0.0, true, 1.0, false, {}}.described_as("a fraction of critical damping in [0, 1)");
+  dem::ContactParams p;
+  p.k_n = t.number_or("k_n_N_per_m", d.k_n, stiff);
+  p.k_s = t.number_or("k_s_N_per_m", d.k_s, stiff);
+  p.C_n = t.number_or("C_n", d.C_n, damping);
+  p.C_s = t.number_or("C_s", d.C_s, damping);
+  p.friction = t.number_or("friction", d.friction, NumberRange::non_negative());
+  t.finish();
+  return p;
+}
+
+std::vector<double> checked_rest_list(const std::vector<double>& v, const TableReader& root,
+                                      std::string_view key) {
+  for (std::size_t k = 1; k < v.size(); ++k)
+    if (!(v[k] > v[k - 1]))
+      root.fail(key, "expected test times that increase strictly (one sample, one history), got " +
+                         std::to_string(v[k - 1]) + " then " + std::to_string(v[k]));
+  return v;
+}
+
+}  // namespace
+
+const char* to_string(CoupledTest t) {
+  switch (t) {
+    case CoupledTest::viscometer: return "viscometer";
+  }
+  return "?";
+}
+
+const char* to_string(ShearModel m) { return m == ShearModel::refloc ? "refloc" : "eq12"; }
+
+CoupledScene parse_coupled_scene(const std::string& text, const std::string& source_name) {
+  const TomlDocument doc = TomlDocument::from_string(text, source_name);
+  CoupledScene s;
+  s.source_name = doc.source_name();
+  s.text = doc.text();
+  TableReader root = doc.root();
+  const std::string test = root.string("test", {"viscometer"});
+  s.test = CoupledTest::viscometer;
+  s.name = root.string_or("name", std::filesystem::path(s.source_name).stem().string());
+
+  // kinetics: series and/or [mortar], units (the reader of kinetics scenarios)
+  s.kinetics = read_kinetic_parameters(root, s.series);
+  s.shear_model = root.string_or("shear_model", "refloc", {"refloc", "eq12"}) == "refloc"
+                      ? ShearModel::refloc
+                      : ShearModel::eq12;
+  const SeriesDefaults d = series_defaults(s.series.value_or(1));
+  const bool paper = s.series.has_value();
+  const auto minutes = NumberRange::non_negative().described_as("a time >= 0 after mixing (min)");
+  if (paper)
+    s.rest_min = checked_rest_list(root.optional_numbers("rest_min", minutes).value_or(d.rest_min),
+                                   root, "rest_min");
+  else
+    s.rest_min = checked_rest_list(root.numbers("rest_min", minutes), root, "rest_min");
+  s.seed = static_cast<std::uint64_t>(root.integer_or("seed", 1, NumberRange::non_negative()));
+  s.threads = static_cast<int>(
+      root.integer_or("threads", 0, NumberRange::closed(0, 64).described_as("0 (all cores) to 64")));
+  s.balance = dem::parse_range_balance(root.string_or("thread_balance", "cost", {"cost", "measured"}));
+
+  // [sample]
+  {
+    auto t = root.optional_table("sample");
+    if (!paper && !t) root.fail("sample", "missing required table [sample] (no series to take it from)");
+    s.sample.density_kg_per_m3 = d.density;
+    if (t) {
+      const auto count = NumberRange::closed(1, 2e6).described_as("a particle count in [1, 2000000]");
+      s.sample.particles = static_cast<std::size_t>(t->integer_or("particles", 5903, count));
+      const auto radius = NumberRange::positive().described_as("a radius > 0 (mm)");
+      s.sample.r_min_m = mm * t->number_or("r_min_mm", 1.5, radius);
+      s.sample.r_max_m = mm * t->number_or("r_max_mm", 3.0, radius);
+      if (s.sample.r_max_m < s.sample.r_min_m)
+        t->fail("r_max_mm", "expected r_max_mm >= r_min_mm");
+      const auto rho = NumberRange::positive().described_as("a density > 0 (kg/m³)");
+      s.sample.density_kg_per_m3 =
+          paper ? t->number_or("density_kg_per_m3", d.density, rho) : t->number("density_kg_per_m3", rho);
+      s.sample.fill_solid_fraction = t->number_or(
+          "fill_solid_fraction", 0.30,
+          NumberRange{0.0, false, 0.38, true, "a solid fraction in (0, 0.38] (random sequential addition jams near 0.38)"});
+      t->finish();
+    }
+  }
+
+  // [contact.particle], [contact.wall]
+  dem::ContactParams pp{d.k_n, d.k_s, 0.3, 0.1, 0.2};       // Tables 3–4
+  dem::ContactParams pw{2e6, 2e6, 0.3, 0.1, 0.4};           // Table 3 wall row
+  if (auto c = root.optional_table("contact")) {
+    if (auto p = c->optional_table("particle")) pp = contact_or(*p, pp);
+    else if (!paper) c->fail("particle", "missing required table [contact.particle] (no series to take it from)");
+    if (auto w = c->optional_table("wall")) pw = contact_or(*w, pw);
+    c->finish();
+  } else if (!paper) {
+    root.fail("contact", "missing required table [contact.particle] (no series to take it from)");
+  }
+  s.particle_contact = pp;
+  s.wall_contact = pw;
+
+  if (auto t = root.optional_table("bonds")) {
+    const auto strength = NumberRange::positive().described_as("a strength > 0 (Pa)");
+    s.bonds.sigma_c_Pa = t->number_or("sigma_c_Pa", s.bonds.sigma_c_Pa, strength);
+    s.bonds.tau_c_Pa = t->number_or("tau_c_Pa", s.bonds.tau_c_Pa, strength);
+    s.bonds.radius_factor = t->number_or(
+        "radius_factor", s.bonds.radius_factor,
+        NumberRange{0.0, false, 1.0, true, "a bond-radius coefficient l in (0, 1]"});
+    t->finish();
+  }
+  if (auto t = root.optional_table("beaker")) {
+    s.beaker.inner_diameter_m =
+        mm * t->number_or("inner_diameter_mm", 85.0, NumberRange::positive().described_as("a diameter > 0 (mm)"));
+    t->finish();
+  }
+  if (auto t = root.optional_table("rotor")) {
+    const auto len = NumberRange::positive().described_as("a length > 0 (mm)");
+    s.rotor.diameter_m = mm * t->number_or("diameter_mm", 34.9, len);
+    s.rotor.thickness_m = mm * t->number_or("thickness_mm", 1.6, len);
+    const std::int64_t e = t->integer_or(
+        "elements", 32, NumberRange::closed(12, 4096).described_as("a multiple of 4 in [12, 4096] (4 per side of the disc)"));
+    if (e % 4 != 0) t->fail("elements", "expected a multiple of 4 (top, bottom and two rim facets per side), got " + std::to_string(e));
+    s.rotor.elements = static_cast<int>(e);
+    s.rotor.immersion_m = mm * t->number_or("immersion_mm", 25.0, len);
+    t->finish();
+  }
+  if (s.rotor.diameter_m >= s.beaker.inner_diameter_m - 4.0 * s.sample.r_max_m)
+    root.fail("rotor", "the rotor (" + std::to_string(s.rotor.diameter_m / mm) +
+                           " mm) must leave a gap of at least two particle diameters to the beaker (" +
+                           std::to_string(s.beaker.inner_diameter_m / mm) + " mm)");
+
+  // [protocol]
+  {
+    s.protocol.steady.min_angle_rad = 5.0 * deg;
+    s.protocol.steady.window_angle_rad = 10.0 * deg;
+    s.protocol.steady.rel_tol = 0.05;
+    s.protocol.steady.max_window_s = 4.0;
+    if (auto t = root.optional_table("protocol")) {
+      if (t->has("rpm")) {
+        s.protocol.up_rpm = t->numbers("rpm", NumberRange::positive().described_as("a rotor speed > 0 (rpm)"));
+        for (std::size_t k = 1; k < s.protocol.up_rpm.size(); ++k)
+          if (!(s.protocol.up_rpm[k] > s.protocol.up_rpm[k - 1]))
+            t->fail("rpm", "expected the up speeds in strictly increasing order (the down curve mirrors them)");
+      }
+      s.protocol.level_duration_s = t->number_or(
+          "level_duration_s", s.protocol.level_duration_s,
+          NumberRange::positive().described_as("a physical time per level > 0 (s)"));
+      if (auto st = t->optional_table("steady")) {
+        const auto angle = NumberRange::non_negative().described_as("an angle >= 0 (degrees)");
+        s.protocol.steady.min_angle_rad = deg * st->number_or("min_angle_deg", 5.0, angle);
+        s.protocol.steady.window_angle_rad =
+            deg * st->number_or("window_angle_deg", 10.0, NumberRange::positive().described_as("an angle > 0 (degrees)"));
+        s.protocol.steady.rel_tol =
+            st->number_or("rel_tol", 0.05, NumberRange{0.0, false, 1.0, false, "a relative tolerance in (0, 1)"});
+        s.protocol.steady.max_window_s = st->number_or(
+            "max_window_s", 4.0, NumberRange::positive().described_as("a DEM time > 0 (s)"));
+        st->finish();
+      }
+      t->finish();
+    }
+  }
+  if (auto t = root.optional_table("coupling")) {
+    s.coupling.macro_step_s = t->number_or(
+        "macro_step_s", s.coupling.macro_step_s, NumberRange::positive().described_as("a DEM time > 0 (s)"));
+    s.coupling.strain_neighbour_factor = t->number_or(
+        "strain_neighbour_factor", s.coupling.strain_neighbour_factor,
+        NumberRange{0.5, false, 5.0, true, "a factor in (0.5, 5] of r_i + r_j"});
+    t->finish();
+  }
+  if (auto t = root.optional_table("dem")) {
+    s.dem.dt_safety = t->number_or("dt_safety", s.dem.dt_safety,
+                                   NumberRange{0.0, false, 1.0, true, "a fraction of the critical step in (0, 1]"});
+    s.dem.density_scale = t->number_or(
+        "density_scale", s.dem.density_scale,
+        NumberRange{1.0, true, 1e6, true, "an inertia scale in [1, 1e6] (1 = none)"});
+    s.dem.skin_m = mm * t->number_or("skin_mm", 0.0, NumberRange::non_negative());
+    t->finish();
+  }
+  if (auto t = root.optional_table("settle")) {
+    const auto time = NumberRange::positive().described_as("a DEM time > 0 (s)");
+    s.settle.min_s = t->number_or("min_s", s.settle.min_s, time);
+    s.settle.max_s = t->number_or("max_s", s.settle.max_s, time);
+    if (s.settle.max_s < s.settle.min_s) t->fail("max_s", "expected max_s >= min_s");
+    s.settle.kinetic_energy_ratio = t->number_or(
+        "kinetic_energy_ratio", s.settle.kinetic_energy_ratio,
+        NumberRange{0.0, false, 1.0, false, "a ratio in (0, 1)"});
+    s.settle.cache = t->string_or("cache", "on", {"on", "off"}) == "on";
+    s.settle.cache_dir = t->string_or("cache_dir", "");
+    t->finish();
+  }
+  if (auto t = root.optional_table("output")) {
+    s.output.checkpoint_interval_s = t->number_or(
+        "checkpoint_interval_s", s.output.checkpoint_interval_s,
+        NumberRange::non_negative().described_as("a wall-clock interval >= 0 (s; 0 = only when stopped)"));
+    s.output.snapshot_every_levels = static_cast<int>(t->integer_or(
+        "snapshot_every_levels", 1, NumberRange::closed(1, 1000).described_as("an integer in [1, 1000]")));
+    t->finish();
+  }
+  root.finish();
+  return s;
+}
+
+CoupledScene read_coupled_scene(const std::filesystem::path& path) {
+  const TomlDocument doc = TomlDocument::from_file(path);
+  return parse_coupled_scene(doc.text(), doc.source_name());
+}
+
+std::vector<double> parse_rest_min_list(const std::string& text) {
+  std::vector<double> v;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    char* end = nullptr;
+    const double x = std::strtod(item.c_str(), &end);
+    if (item.empty() || end == item.c_str() || *end != '\0' || !std::isfinite(x) || x < 0.0)
+      throw InputError("--rest-min", 0, "rest-min",
+                       "expected a comma-separated list of times >= 0 in minutes (\"0,5,10\"), got '" +
+                           text + "'");
+    if (!v.empty() && !(x > v.back()))
+      throw InputError("--rest-min", 0, "rest-min",
+                       "expected test times that increase strictly, got '" + text + "'");
+    v.push_back(x);
+  }
+  if (v.empty())
+    throw InputError("--rest-min", 0, "rest-min", "expected at least one test time in minutes");
+  return v;
+}
+
+}  // namespace thixodem::io

@@ -1,0 +1,141 @@
+#pragma once
+// The scene of a coupled run (`thixodem run SCENE.toml`; format reference docs/SCENARIO.md
+// "Coupled runs"): one lab test of the paper on one sample, kinetics and DEM together.
+//
+//   top level      test = "viscometer", name, series (1|2|3, Tables 2–4) and/or [mortar],
+//                  units = "si" | "paper-table", shear_model = "refloc" | "eq12",
+//                  rest_min = [..] (test times after mixing), seed, threads, thread_balance
+//   [mortar]       kinetic overrides, the keys of a kinetics scenario's [mortar] (docs/SCENARIO.md)
+//   [sample]       particles, r_min_mm, r_max_mm, density_kg_per_m3, fill_solid_fraction
+//   [contact.particle], [contact.wall]   k_n_N_per_m, k_s_N_per_m, C_n, C_s, friction
+//   [bonds]        sigma_c_Pa, tau_c_Pa, radius_factor (Table 4: σ_c, τ_c, l); the stiffnesses
+//                  follow Eqs 16–17 from [mortar]'s k_n0/k_s0/dk_n/dk_s
+//   [beaker]       inner_diameter_mm
+//   [rotor]        diameter_mm, thickness_mm, elements, immersion_mm (disc mid-plane below the
+//                  settled bed's surface)
+//   [protocol]     rpm (the up speeds; the down curve mirrors them), level_duration_s (physical
+//                  time per level, for the kinetics), [protocol.steady] min_angle_deg,
+//                  window_angle_deg, rel_tol, max_window_s
+//   [coupling]     macro_step_s (DEM time between two kinetics/topology updates),
+//                  strain_neighbour_factor
+//   [dem]          dt_safety, density_scale (inertia scaling, weights kept), skin_mm
+//   [settle]       max_s, min_s, kinetic_energy_ratio, cache ("on" | "off"), cache_dir
+//   [output]       snapshot_every_levels, checkpoint_interval_s (wall-clock seconds)
+//
+// Every value has a default that is documented with its source (a table of the paper, or
+// "assumed: why") in docs/SCENARIO.md; the bundled scenes under scenes/paper/ spell them out.
+// Every problem is an io::InputError naming the file, the line, the key and what was expected.
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "dem/contact_params.hpp"
+#include "dem/world.hpp"
+#include "kinetics/parameters.hpp"
+
+namespace thixodem::io {
+
+enum class CoupledTest { viscometer };
+const char* to_string(CoupledTest t);
+
+// Which reading of the shear term the kinetics use (docs/KINETICS.md): the population ODE in
+// which shear-dispersed particles re-flocculate (default), or the paper's Eq 12 reading in
+// which they stay dispersed while sheared (Eq 14: N_da = N − N_ha − N_fa).
+enum class ShearModel { refloc, eq12 };
+const char* to_string(ShearModel m);
+
+struct SampleSpec {
+  std::size_t particles = 5903;        // §3.3: 5903 discrete particles in the beaker
+  double r_min_m = 1.5e-3, r_max_m = 3.0e-3;  // Table 3 (read as radii, audit convention 5)
+  double density_kg_per_m3 = 2897.0;   // §3.2, series 1
+  double fill_solid_fraction = 0.30;   // loose random fill before settling (assumed)
+};
+
+struct BondSpec {
+  double sigma_c_Pa = 550.0;   // Table 4
+  double tau_c_Pa = 22.0;      // Table 4
+  double radius_factor = 0.5;  // Table 4: l
+};
+
+struct BeakerSpec {
+  double inner_diameter_m = 0.085;  // the B-type standard 500 mL beaker (anchors §5.2)
+};
+
+struct RotorSpec {
+  double diameter_m = 0.0349;   // RV #3 disc (assumed: anchors §5.2)
+  double thickness_m = 0.0016;  // (assumed)
+  int elements = 32;            // §3.3: the rotor as 32 wall elements
+  double immersion_m = 0.025;   // disc mid-plane below the bed surface (assumed)
+};
+
+struct SteadySpec {
+  double min_angle_rad = 0.0;
+  double window_angle_rad = 0.0;
+  double rel_tol = 0.05;
+  double max_window_s = 0.0;
+};
+
+struct ProtocolSpec {
+  std::vector<double> up_rpm{0.5, 1.0, 2.5, 5.0, 10.0};  // §3.3
+  double level_duration_s = 30.0;  // physical time per level (assumed: the paper records
+                                   // "the rotating time when the pointer was stable")
+  SteadySpec steady;
+};
+
+struct CouplingSpec {
+  double macro_step_s = 0.05;          // DEM time per macro step
+  double strain_neighbour_factor = 1.5;
+};
+
+struct DemSpec {
+  double dt_safety = 0.2;
+  double density_scale = 1.0;  // particle density × S, gravity / S: weights kept, inertia × S
+  double skin_m = 0.0;
+};
+
+struct SettleSpec {
+  double min_s = 0.2, max_s = 3.0;     // DEM time of the settling
+  double kinetic_energy_ratio = 1e-4;  // settled: E_kin < ratio × Σ m g r_mean
+  bool cache = true;
+  std::string cache_dir;               // "" = $THIXODEM_CACHE_DIR, $XDG_CACHE_HOME/thixodem, ~/.cache/thixodem
+};
+
+struct CoupledOutputSpec {
+  double checkpoint_interval_s = 60.0;  // wall-clock seconds between checkpoints (0: only at stops)
+  int snapshot_every_levels = 1;        // a particle snapshot after every this many levels
+};
+
+struct CoupledScene {
+  std::string source_name;  // as messages name the file
+  std::string text;         // the full scene text (provenance)
+  std::string name;
+  CoupledTest test = CoupledTest::viscometer;
+  std::optional<int> series;
+  kinetics::KineticParameters kinetics;  // units included
+  ShearModel shear_model = ShearModel::refloc;
+  std::vector<double> rest_min;          // test times after mixing, strictly increasing, ≥ 0
+  std::uint64_t seed = 1;
+  int threads = 0;
+  dem::RangeBalance balance = dem::RangeBalance::cost;
+
+  SampleSpec sample;
+  dem::ContactParams particle_contact, wall_contact;
+  BondSpec bonds;
+  BeakerSpec beaker;
+  RotorSpec rotor;
+  ProtocolSpec protocol;
+  CouplingSpec coupling;
+  DemSpec dem;
+  SettleSpec settle;
+  CoupledOutputSpec output;
+};
+
+CoupledScene read_coupled_scene(const std::filesystem::path& path);
+CoupledScene parse_coupled_scene(const std::string& text, const std::string& source_name);
+
+// "--rest-min 0,10": strictly increasing times ≥ 0 in minutes; InputError naming the option.
+std::vector<double> parse_rest_min_list(const std::string& text);
+
+}  // namespace thixodem::io
