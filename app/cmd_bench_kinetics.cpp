@@ -1,9 +1,9 @@
-// `thixodem bench kinetics [-o DIR] [--json]`: the work–precision benchmark of issue 2 (not a
-// test). kinetics::measure_work_precision runs the 10-segment rest/shear schedule (300 s rest
+// `thixodem bench kinetics [-o DIR] [--json]`: the work–precision benchmark of the kinetics
+// (not a test). kinetics::measure_work_precision runs the 10-segment rest/shear schedule (300 s rest
 // from mixing, then the viscometer protocol 0.5 → 10 → 0.5 rpm, 30 s per level) of series 1 for
 // rtol 1e-4 … 1e-12 with CVODE BDF and the GSL integrators, plus the closed forms' cost. This
 // file prints the table, writes DIR/work_precision.csv (validation/plot_work_precision.py makes
-// the PNG) and says whether the issue's target holds: a 10-segment prediction at rtol 1e-8 in
+// the PNG) and says whether the speed target holds: a 10-segment prediction at rtol 1e-8 in
 // under 100 µs with an error under 1e-7 (CVODE).
 #include <CLI/CLI.hpp>
 
@@ -167,7 +167,7 @@ int run_bench(const BenchArgs& a) {
                 e3(row.error_vs_exact_rest).c_str(), row.us_per_prediction, row.repeats, row.steps,
                 row.rhs_evals, row.jac_evals, row.err_test_fails);
   }
-  std::printf("\ntarget (issue 2): 10-segment prediction at rtol %g in < %g us with error < %g:\n",
+  std::printf("\nspeed target: 10-segment prediction at rtol %g in < %g us with error < %g:\n",
               target_rtol, target_us, target_error);
   if (at_target.empty()) std::printf("  not measured (rtol %g not in --rtols)\n", target_rtol);
   for (const auto* row : at_target)

@@ -1,4 +1,4 @@
-// `thixodem verify eq12 [--json] [--points]`: the verification use-case of issue 2.
+// `thixodem verify eq12 [--json] [--points]`: the verification use-case of Eq 12.
 // Over series 1–3 × t0 × t* × shear rate × both unit readings, kinetics::verify_eq12 compares
 // the printed Eq 12, its exact closed form (the integral of Eq 11), GSL QAG quadrature of Eq 11
 // and CVODE on Eq 11. This file only formats the report: maximum deviations and where they

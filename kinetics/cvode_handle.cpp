@@ -30,7 +30,8 @@ CvodeHandle::CvodeHandle(int dim, CVRhsFn rhs, CVLsJacFn jac, void* user_data) :
     y_ = N_VNew_Serial(static_cast<sunindextype>(dim), ctx_);
     check_created(y_, "N_VNew_Serial");
     N_VConst(0.0, y_);
-    // Fused vector operations: fewer calls per step for a 3-component state (CVODE clones y).
+    // Fused vector operations: fewer calls per step for the tiny states held here (dim = 4 for
+    // the population ODE, 1 for Eq 11; CVODE clones y for its history and work vectors).
     check_cvode(N_VEnableFusedOps_Serial(y_, SUNTRUE), "N_VEnableFusedOps_Serial");
     A_ = SUNDenseMatrix(dim, dim, ctx_);
     check_created(A_, "SUNDenseMatrix");
@@ -74,10 +75,22 @@ void CvodeHandle::configure(double rtol, double atol, long max_steps, int max_or
 void CvodeHandle::restart(double t0, double t_stop) {
   check_cvode(CVodeReInit(mem_, t0, y_), "CVodeReInit");
   check_cvode(CVodeSetStopTime(mem_, t_stop), "CVodeSetStopTime");
+  t_stop_ = t_stop;
+  stepped_ = false;
 }
 
 double CvodeHandle::advance(double tout) {
+  // CVODE sizes its initial step from the first call's tout (cvHin: the distance to tout), so a
+  // first call with an output time inside the segment would make the steps — and the state at
+  // t_stop — depend on the outputs requested. The first step after a restart is therefore taken
+  // alone, towards t_stop (CV_ONE_STEP); later calls (CV_NORMAL) step exactly as one call to
+  // t_stop would and return the dense output at tout. Outputs only read the solution (tested:
+  // a run's segment ends are bit-identical with and without outputs inside the segments).
   sunrealtype t = 0.0;
+  if (!stepped_) {
+    check_cvode(CVode(mem_, t_stop_, y_, &t, CV_ONE_STEP), "CVode");
+    stepped_ = true;
+  }
   check_cvode(CVode(mem_, tout, y_, &t, CV_NORMAL), "CVode");
   return t;
 }

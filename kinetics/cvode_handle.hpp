@@ -34,7 +34,8 @@ class CvodeHandle {
   void configure(double rtol, double atol, long max_steps, int max_order);
   // Restart from the current contents of y() at time t0; integration may not pass t_stop.
   void restart(double t0, double t_stop);
-  // Advance to tout (≤ t_stop); y() holds the solution there. Returns the time reached.
+  // Advance to tout (≤ t_stop); y() holds the solution there (CVODE's dense output). The steps
+  // taken do not depend on the output times requested (each CVode call names t_stop).
   double advance(double tout);
   // CVODE's counters since the last restart.
   CvodeCounters counters() const;
@@ -48,6 +49,8 @@ class CvodeHandle {
   void* mem_ = nullptr;
   bool initialised_ = false;
   CVRhsFn rhs_;
+  double t_stop_ = 0.0;   // of the current restart
+  bool stepped_ = false;  // a step was taken since the last restart
 };
 
 }  // namespace thixodem::kinetics::detail

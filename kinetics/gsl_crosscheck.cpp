@@ -152,7 +152,7 @@ PopulationResult integrate_population_gsl(const Rates& rates, const Schedule& sc
 
   PopulationResult result;
   double y[population_dim];
-  detail::load_state(initial_population_state(rates, schedule.t_start_s), y);
+  to_population_vector(initial_population_state(rates, schedule.t_start_s), y);
   double t = schedule.t_start_s;
   auto restart = [&](double t0, double /*t_stop*/) {
     // A new segment: discard the step history (the shear rate is discontinuous here).

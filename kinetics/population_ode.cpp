@@ -3,8 +3,11 @@
 #include <sundials/sundials_nvector.h>
 #include <sunmatrix/sunmatrix_dense.h>
 
+#include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
+#include <string>
 
 #include "kinetics/cvode_handle.hpp"
 #include "kinetics/rest_segment.hpp"
@@ -46,6 +49,18 @@ void check_options(const PopulationOptions& o) {
   if (o.max_order < 1 || o.max_order > 5) throw std::invalid_argument("max_order: must be 1..5");
 }
 
+// x in its shortest round-trip form, or with `digits` significant digits (messages are built
+// only on failure).
+std::string num(double x, int digits = 0) {
+  char buf[40];
+  if (digits > 0) {
+    std::snprintf(buf, sizeof buf, "%.*g", digits, x);
+    return buf;
+  }
+  const auto end = std::to_chars(buf, buf + sizeof buf, x).ptr;
+  return std::string(buf, end);
+}
+
 void add(PopulationStats& s, const detail::CvodeCounters& c) {
   s.steps += c.steps;
   s.err_test_fails += c.err_test_fails;
@@ -73,17 +88,41 @@ PopulationState initial_population_state(const Rates& rates, double t_start_s) {
   return s;
 }
 
+void validate_population_state(const PopulationState& s) {
+  auto fail = [](const std::string& what) {
+    throw std::invalid_argument("population state " + what);
+  };
+  if (!(std::isfinite(s.t_s) && s.t_s >= 0.0))
+    fail("t_s: must be finite and >= 0 s (got " + num(s.t_s) + ")");
+  const struct {
+    const char* key;
+    double value;
+  } fractions[] = {{"x_h", s.x_h}, {"x_d", s.x_d}, {"x_f", s.x_f}, {"x_d_inert", s.x_d_inert}};
+  for (const auto& f : fractions)
+    if (!(std::isfinite(f.value) && f.value >= 0.0))
+      fail(std::string(f.key) + ": must be a finite fraction >= 0 (got " + num(f.value) + ")");
+  if (!(s.x_d_inert <= s.x_d))
+    fail("x_d_inert: the inert part of x_d cannot exceed x_d (got x_d_inert = " +
+         num(s.x_d_inert) + ", x_d = " + num(s.x_d) + ")");
+  const double sum = s.x_h + s.x_d + s.x_f;
+  if (!(std::fabs(sum - 1.0) <= population_state_sum_tolerance))
+    fail("x_h + x_d + x_f: must sum to 1 within " + num(population_state_sum_tolerance, 3) +
+         " (got 1 " + (sum >= 1.0 ? "+ " : "- ") + num(std::fabs(sum - 1.0)) + ")");
+}
+
 struct PopulationIntegrator::Impl {
   Rates rates;
   PopulationOptions options;
   PopulationRhsData data;
   detail::CvodeHandle cvode;
   PopulationStats stats;
-  std::vector<double> outputs;  // reused buffer
+  Schedule step;  // advance(): one constant-shear segment, reused (no allocation per call)
 
   Impl(const Rates& r, const PopulationOptions& o)
       : rates(r), options(o), cvode(population_dim, population_rhs_cvode, population_jac_cvode, &data) {
     apply();
+    step.segments.resize(1);
+    step.segments.front().label = "advance";
   }
 
   void apply() {
@@ -96,13 +135,17 @@ struct PopulationIntegrator::Impl {
     cvode.configure(options.rtol, options.atol, options.max_steps, options.max_order);
   }
 
+  // start: the given start state, or nullptr for the schedule's own (mixing / rest closed form).
   template <class Sink>
-  void integrate(const Schedule& schedule, std::span<const double> outputs_sorted, Sink&& sink) {
+  void integrate(const Schedule& schedule, const PopulationState* start,
+                 std::span<const double> outputs_sorted, Sink&& sink) {
     stats = PopulationStats{};
     data.rhs_evals = 0;
     data.jac_evals = 0;
     double* y = cvode.y();
-    detail::load_state(initial_population_state(rates, schedule.t_start_s), y);
+    to_population_vector(start != nullptr ? *start
+                                          : initial_population_state(rates, schedule.t_start_s),
+                         y);
     bool started = false;      // CVODE has run since the last reset of its counters
     // How the current segment is solved: CVODE, or one of the closed forms.
     enum class Mode { integrated, rest_closed, shear_closed } mode = Mode::integrated;
@@ -152,6 +195,18 @@ struct PopulationIntegrator::Impl {
     stats.jac_evals = data.jac_evals;
     set_segment(data, nullptr, 0.0);
   }
+
+  PopulationResult run(const Schedule& schedule, const PopulationState* start,
+                       std::span<const double> output_times_s) {
+    detail::validate_schedule(schedule, output_times_s);
+    const std::vector<double> outputs = detail::sorted_outputs(output_times_s);
+    PopulationResult result;
+    result.samples.reserve(outputs.size() + schedule.segments.size() + 1);
+    integrate(schedule, start, outputs,
+              [&](const PopulationSample& s) { result.samples.push_back(s); });
+    result.stats = stats;
+    return result;
+  }
 };
 
 PopulationIntegrator::PopulationIntegrator(const Rates& rates, const PopulationOptions& options)
@@ -173,19 +228,46 @@ const PopulationStats& PopulationIntegrator::last_stats() const { return impl_->
 
 PopulationResult PopulationIntegrator::run(const Schedule& schedule,
                                            std::span<const double> output_times_s) {
-  detail::validate_schedule(schedule, output_times_s);
-  const std::vector<double> outputs = detail::sorted_outputs(output_times_s);
-  PopulationResult result;
-  result.samples.reserve(outputs.size() + schedule.segments.size() + 1);
-  impl_->integrate(schedule, outputs, [&](const PopulationSample& s) { result.samples.push_back(s); });
-  result.stats = impl_->stats;
-  return result;
+  return impl_->run(schedule, nullptr, output_times_s);
+}
+
+PopulationResult PopulationIntegrator::run(const PopulationState& start, const Schedule& schedule,
+                                           std::span<const double> output_times_s) {
+  validate_population_state(start);
+  if (!(schedule.t_start_s == start.t_s))
+    throw std::invalid_argument("schedule t_start_s (" + num(schedule.t_start_s) +
+                                " s): must equal the start state's t_s (" + num(start.t_s) +
+                                " s)");
+  return impl_->run(schedule, &start, output_times_s);
+}
+
+PopulationStep PopulationIntegrator::advance(const PopulationState& from, double dt_s,
+                                             double shear_rate_per_s) {
+  validate_population_state(from);
+  if (!(std::isfinite(dt_s) && dt_s > 0.0))
+    throw std::invalid_argument("advance dt_s: must be finite and > 0 s (got " + num(dt_s) + ")");
+  if (!(from.t_s + dt_s > from.t_s && std::isfinite(from.t_s + dt_s)))
+    throw std::invalid_argument("advance dt_s: " + num(dt_s) + " s does not advance t_s = " +
+                                num(from.t_s) + " s in double precision");
+  if (!(std::isfinite(shear_rate_per_s) && shear_rate_per_s >= 0.0))
+    throw std::invalid_argument("advance shear_rate_per_s: must be finite and >= 0 1/s (got " +
+                                num(shear_rate_per_s) + ")");
+  Impl& m = *impl_;
+  m.step.t_start_s = from.t_s;
+  Segment& g = m.step.segments.front();
+  g.duration_s = dt_s;
+  g.shear_rate_start_per_s = shear_rate_per_s;
+  g.shear_rate_end_per_s = shear_rate_per_s;
+  PopulationStep out;
+  m.integrate(m.step, &from, {}, [&](const PopulationSample& s) { out.state = s.state; });
+  out.stats = m.stats;
+  return out;
 }
 
 PopulationState PopulationIntegrator::final_state(const Schedule& schedule) {
   detail::validate_schedule(schedule, {});
   PopulationState last;
-  impl_->integrate(schedule, {}, [&](const PopulationSample& s) { last = s.state; });
+  impl_->integrate(schedule, nullptr, {}, [&](const PopulationSample& s) { last = s.state; });
   return last;
 }
 

@@ -2,10 +2,22 @@
 // The population ODE (population_rhs.hpp, audit A4) over a piecewise rest/shear Schedule,
 // integrated by CVODE BDF with a dense direct linear solver and the ANALYTIC Jacobian.
 //
-// * Initial state: at Schedule::t_start_s == 0 the mixing state (x_d = x_d0, x_f = 1 − x_d0,
-//   x_h = x_i = 0); at t_start_s > 0 the rest closed form (Eqs 1/3/4, clamped), which the ODE
-//   would reproduce by resting from mixing (test P7).
+// * Initial state: run(schedule) starts at Schedule::t_start_s == 0 from the mixing state
+//   (x_d = x_d0, x_f = 1 − x_d0, x_h = x_i = 0), at t_start_s > 0 from the rest closed form
+//   (Eqs 1/3/4, clamped), which the ODE would reproduce by resting from mixing (test P7);
+//   run(start, schedule) starts from any given PopulationState (validate_population_state).
 // * At every segment boundary CVODE is re-initialised (CVodeReInit): the shear rate jumps there.
+//   The next segment starts from the PopulationState reported at the boundary, loaded and
+//   projected exactly as run(start, ...) loads a given start: a boundary is a restart from the
+//   stored state, nothing else crosses it.
+// * advance(from, Δt, γ̇): one macro step of a coupled kinetics ↔ DEM run — the state Δt after
+//   `from` at the constant shear rate γ̇. It is run(from, one segment of Δt at γ̇) (same
+//   closed-form rest when γ̇ = 0 and closed_form_rests, same CVODE path otherwise, same
+//   projection), and self-contained: CVODE is re-initialised in every call, so the state alone
+//   continues a run. Hence a chain of advance calls is bit-identical to run() over the schedule
+//   with the same segment boundaries (tested), and agrees with one long segment at the same γ̇
+//   within the BDF global error (docs/KINETICS.md "Continuing from a state"). No allocation per
+//   call after the first; per-call stats (clamps included) in PopulationStep.
 // * Rest segments (γ̇ ≡ 0) and the output times inside them are, by default
 //   (PopulationOptions::closed_form_rests), the EXACT solution of the ODE from the segment's
 //   start state (rest_segment.hpp) — no CVODE steps — whenever its validity check holds (no
@@ -17,12 +29,12 @@
 //   segment end (sorted, duplicates merged).
 // * Outputs are projected: x_• < 0 → 0 (counted in stats.negative_clamps, the largest clamped
 //   magnitude kept), then the four fractions are renormalised to sum 1 (the largest correction in
-//   stats.max_sum_correction; rounding level). The state handed to the next segment is the
-//   projected one. (CVODE keeps its own history inside a segment, so only the segment-end
-//   projection feeds back; GSL's driver continues from the projected state at every output.)
+//   stats.max_sum_correction; rounding level). (CVODE keeps its own history inside a segment, so
+//   only the segment-end projection feeds back; GSL's driver continues from the projected state
+//   at every output.)
 // * CVODE memory, vectors, matrix and linear solver are created once per PopulationIntegrator
-//   and reused by every run() (RAII; every SUNDIALS return code is checked and turned into
-//   std::runtime_error naming the call and CVodeGetReturnFlagName).
+//   and reused by every run() / advance() (RAII; every SUNDIALS return code is checked and turned
+//   into std::runtime_error naming the call and CVodeGetReturnFlagName).
 #include <memory>
 #include <span>
 #include <string>
@@ -102,6 +114,20 @@ struct PopulationStats {
   double max_sum_correction = 0.0;    // largest |Σx − 1| removed by the output projection
 };
 
+// What one advance() call did: the state reached and the statistics of THIS call only (steps,
+// re-initialisation or closed-form segment, clamps of the start and the end projection).
+struct PopulationStep {
+  PopulationState state;
+  PopulationStats stats;
+};
+
+// A state a run may start from: t_s finite and ≥ 0; x_h, x_d, x_f, x_d_inert finite and ≥ 0;
+// x_d_inert ≤ x_d (it is the inert part of x_d); |x_h + x_d + x_f − 1| ≤
+// population_state_sum_tolerance. Throws std::invalid_argument naming the field and the value.
+// The integrators' outputs always pass (projected: sum 1 to a few 1e-16).
+inline constexpr double population_state_sum_tolerance = 1e-12;
+void validate_population_state(const PopulationState& s);
+
 struct PopulationResult {
   std::vector<PopulationSample> samples;
   PopulationStats stats;
@@ -125,6 +151,18 @@ class PopulationIntegrator {
   // [t_start, t_end] (others: std::invalid_argument). Empty schedule → only the start sample.
   // Segment durations must be > 0 and shear rates ≥ 0 and finite (std::invalid_argument).
   PopulationResult run(const Schedule& schedule, std::span<const double> output_times_s = {});
+  // The same from a given state: schedule.t_start_s must equal start.t_s, start must pass
+  // validate_population_state (std::invalid_argument otherwise). The start sample is the
+  // projected start state.
+  PopulationResult run(const PopulationState& start, const Schedule& schedule,
+                       std::span<const double> output_times_s = {});
+  // One macro step: the state dt_s after `from` (t = from.t_s + dt_s) at the constant shear
+  // rate shear_rate_per_s — bit-identical to run(from, {one segment of dt_s at that rate})
+  // .final_state(), with that run's stats. std::invalid_argument when dt_s is not finite and
+  // > 0 or too small to advance from.t_s in double precision, when the shear rate is not finite
+  // and ≥ 0, or when `from` fails validate_population_state; std::runtime_error when CVODE fails.
+  // No allocation after the first call.
+  PopulationStep advance(const PopulationState& from, double dt_s, double shear_rate_per_s);
   // Fast path for repeated predictions: final state only, no allocation after the first call.
   PopulationState final_state(const Schedule& schedule);
   const PopulationStats& last_stats() const;

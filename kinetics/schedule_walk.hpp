@@ -38,13 +38,6 @@ inline void validate_schedule(const Schedule& s, std::span<const double> outputs
                                   std::to_string(t1) + "] s");
 }
 
-inline void load_state(const PopulationState& s, double* y) {
-  y[0] = s.x_h;
-  y[1] = s.x_d - s.x_d_inert;
-  y[2] = s.x_f;
-  y[3] = s.x_d_inert;
-}
-
 // Projects the integrator's state in place onto the physical simplex — negatives (rounding or
 // an overshoot of the integrator at a corner such as hydration saturation) clamped to 0 and
 // counted, then the sum renormalised to 1 (the RHS conserves it, so the correction is at
@@ -62,16 +55,11 @@ inline PopulationState clamp_state(double t, double* y, PopulationStats& stats) 
   stats.max_sum_correction = std::max(stats.max_sum_correction, std::fabs(sum - 1.0));
   if (sum > 0.0 && sum != 1.0)
     for (int k = 0; k < population_dim; ++k) y[k] /= sum;
-  PopulationState s;
-  s.t_s = t;
-  s.x_h = y[0];
-  s.x_d = y[1] + y[3];
-  s.x_f = y[2];
-  s.x_d_inert = y[3];
-  return s;
+  return from_population_vector(y, t);
 }
 
-// Integrator concept: restart(t0, t_stop) from y at the start of every segment (data.segment
+// Integrator concept: y holds the start state (to_population_vector; the walk projects it);
+// restart(t0, t_stop) from y at the start of every segment (data.segment
 // already points at it; the integrator counts its own re-initialisations and may solve a rest
 // segment in closed form instead); advance(tout) → y at tout.
 // sink(sample) receives the start, every output inside a segment and every segment end.
@@ -110,6 +98,17 @@ void walk_schedule(const Schedule& schedule, std::span<const double> outputs_sor
     s.shear_rate_per_s = g.shear_rate_at(g.duration_s);
     sink(s);
     t = t_end;
+    // The next segment starts from the PopulationState just reported, loaded and projected
+    // exactly as a run that starts from that state would load it (the walk's start above): a
+    // segment boundary is a restart from the stored state. Reloading matters where
+    // x_d_inert > 0 (y_d = (y_d + y_i) − y_i is not exact in rounding); projecting again
+    // matters at rounding level (the renormalised sum need not be exactly 1). This is what
+    // makes a chain of PopulationIntegrator::advance calls bit-identical to one run over the
+    // same segments.
+    if (k + 1 < schedule.segments.size()) {
+      to_population_vector(s.state, y);
+      clamp_state(t, y, stats);
+    }
   }
 }
 

@@ -8,6 +8,8 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <bit>
+#include <cstdint>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -18,6 +20,9 @@
 #include <vector>
 
 #include "io/hdf5_writer.hpp"
+#include "io/scenario_kinetics.hpp"
+#include "kinetics/population_ode.hpp"
+#include "kinetics/rates.hpp"
 #include "tests/support/cli_process.hpp"
 #include "thixodem_version.hpp"
 
@@ -126,6 +131,56 @@ TEST_CASE("thixodem kinetics with no scenario runs the default scene (audit D7 v
     CHECK(c.at("x_h")[i] + x_d[i] + x_f[i] == Approx(1.0).margin(1e-12));
     CHECK(c.at("n_clumped")[i] + c.at("n_flocculated")[i] + c.at("n_dispersed")[i] == 5903.0);
   }
+  fs::remove_all(d);
+}
+
+TEST_CASE("thixodem kinetics over macro-step segments equals a chain of advance calls bit for bit") {
+  // A coupled kinetics <-> DEM run with the DEM replaced by a fixed shear-rate history: its macro
+  // steps written as the segments of a scenario. The CSV keeps every digit (%.17g), so the rows at
+  // the segment ends must be the chain's states exactly, rows inside the segments notwithstanding.
+  namespace kin = thixodem::kinetics;
+  const fs::path d = scratch("macro_steps");
+  std::string text = "series = 1\nt_start_s = 0\n[output]\ninterval_s = 0.25\n";
+  std::vector<std::pair<double, double>> steps;  // (duration s, shear rate 1/s)
+  for (int i = 0; i < 30; ++i) steps.emplace_back(0.001, 0.0);  // the stiff start after mixing
+  for (int i = 0; i < 10; ++i) steps.emplace_back(0.5, 10.0);
+  for (int i = 0; i < 4; ++i) steps.emplace_back(60.0, 0.0);
+  for (int i = 0; i < 6; ++i) steps.emplace_back(2.0, 1000.0);
+  for (int i = 0; i < 3; ++i) steps.emplace_back(20.0, 0.105);
+  for (const auto& [dt, g] : steps) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "[[schedule]]\nduration_s = %.17g\nshear_rate_per_s = %.17g\n", dt, g);
+    text += buf;
+  }
+  std::ofstream(d / "macro.toml") << text;
+  const Run r = run_thixodem("kinetics macro.toml -o res -q", d);
+  INFO(r.err);
+  REQUIRE(r.status == 0);
+  const auto c = read_csv(d / "res" / "kinetics.csv");
+
+  const auto sc = thixodem::io::parse_kinetics_scenario(text, "macro.toml");
+  kin::PopulationOptions o;  // the scenario's [ode] defaults, as `thixodem kinetics` maps them
+  o.reflocculate = sc.ode.reflocculate;
+  o.rtol = sc.ode.rtol;
+  o.atol = sc.ode.atol;
+  o.closed_form_rests = sc.ode.closed_form_rests;
+  o.closed_form_shear = sc.ode.closed_form_shear;
+  kin::PopulationIntegrator chain(kin::derive_rates(sc.parameters), o);
+  kin::PopulationState s = kin::initial_population_state(kin::derive_rates(sc.parameters), 0.0);
+  const auto bits = [](double x) { return std::bit_cast<std::uint64_t>(x); };
+  std::size_t row = 0, matched = 0;
+  for (const auto& [dt, g] : steps) {
+    s = chain.advance(s, dt, g).state;
+    while (row < c.at("t_s").size() && c.at("t_s")[row] < s.t_s) ++row;
+    REQUIRE(row < c.at("t_s").size());
+    CHECK(bits(c.at("t_s")[row]) == bits(s.t_s));
+    CHECK(bits(c.at("x_h")[row]) == bits(s.x_h));
+    CHECK(bits(c.at("x_d")[row]) == bits(s.x_d));
+    CHECK(bits(c.at("x_f")[row]) == bits(s.x_f));
+    ++matched;
+  }
+  CHECK(matched == steps.size());
+  CHECK(c.at("t_s").size() > steps.size() + 100);  // rows inside the segments too
   fs::remove_all(d);
 }
 
@@ -269,6 +324,6 @@ TEST_CASE("thixodem bench kinetics with one rtol and no repeats writes work_prec
   const std::string csv = slurp(d / "wp" / "work_precision.csv");
   CHECK(csv.rfind("method,rtol,atol,max_error,error_vs_exact_rest,us_per_prediction,", 0) == 0);
   CHECK(has(csv, "\"cvode-bdf\",1e-08,"));
-  CHECK(has(r.out, "target (issue 2)"));
+  CHECK(has(r.out, "speed target"));
   fs::remove_all(d);
 }

@@ -1,5 +1,5 @@
 // The kinetics scenario format (io/scenario_kinetics.hpp, docs/SCENARIO.md): what it accepts,
-// and every class of bad input of issue 2 — missing/unknown keys, wrong types, negative or zero
+// and every class of bad input — missing/unknown keys, wrong types, negative or zero
 // times, temperatures below freezing, N <= 0, an empty schedule — reported with the file, the
 // line, the key and what was expected.
 #include <catch2/catch.hpp>

@@ -1,4 +1,5 @@
-# Kinetics tests: the audit's public checks P1–P12 and the issue's hard cases. Each case is fast.
+# Kinetics tests: the audit's public checks P1–P12 and the hard cases (stiff start, saturation,
+# extreme shear, long schedules). Each case is fast.
 add_executable(test_kinetics
   test_activation.cpp
   test_rest_state.cpp
@@ -6,6 +7,7 @@ add_executable(test_kinetics
   test_shear_segment.cpp
   test_shear_closed_forms.cpp
   test_population_ode.cpp
+  test_advance.cpp
   test_hard_cases.cpp
   test_gsl_crosscheck.cpp
   test_discrete_and_bonds.cpp
@@ -13,3 +15,10 @@ add_executable(test_kinetics
 )
 target_link_libraries(test_kinetics PRIVATE thixodem_kinetics Catch2::Catch2WithMain thixodem_warnings)
 catch_discover_tests(test_kinetics TEST_PREFIX "kinetics: ")
+
+# advance() allocates nothing after its first call: a binary of its own, because it replaces the
+# global allocation functions (and glibc's malloc family) with counting ones.
+add_executable(test_kinetics_allocations test_advance_allocations.cpp)
+target_link_libraries(test_kinetics_allocations PRIVATE thixodem_kinetics Catch2::Catch2WithMain
+                                                        thixodem_warnings)
+catch_discover_tests(test_kinetics_allocations TEST_PREFIX "kinetics: ")
