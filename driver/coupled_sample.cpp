@@ -1,0 +1,214 @@
+#include "driver/coupled_sample.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "coupling/dem_targets.hpp"
+#include "coupling/topology_planner.hpp"
+
+namespace thixodem::driver {
+namespace {
+
+struct Totals {
+  std::size_t count = 0;
+  double mass = 0.0;
+  dem::Vec3 momentum = dem::Vec3::Zero();
+  double momentum_scale = 0.0;  // Σ m|v|: the size rounding is measured against
+};
+
+Totals totals(const dem::World& w) {
+  const auto& p = w.particles();
+  Totals t;
+  t.count = p.size();
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    t.mass += p.mass[i];
+    t.momentum += p.mass[i] * p.v[i];
+    t.momentum_scale += p.mass[i] * p.v[i].norm();
+  }
+  return t;
+}
+
+std::vector<dem::Vec3> momenta_by_id(const dem::World& w) {
+  const auto& p = w.particles();
+  std::vector<dem::Vec3> m(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) m[p.id[i]] = p.mass[i] * p.v[i];
+  return m;
+}
+
+bool is_stress_break(dem::BondEnd cause) {
+  return cause == dem::BondEnd::tensile || cause == dem::BondEnd::shear ||
+         cause == dem::BondEnd::tensile_and_shear;
+}
+
+}  // namespace
+
+CoupledSample::CoupledSample(dem::World& world, dem::BondNetwork& bonds, dem::ClumpSystem& clumps,
+                             const kinetics::KineticParameters& params,
+                             const CoupledSampleOptions& options,
+                             const kinetics::PopulationState& start)
+    : world_(world), bonds_(bonds), clumps_(clumps), params_(params), options_(options),
+      integrator_(kinetics::derive_rates(params), options.ode) {
+  state_.population = start;
+  state_.break_log_seen = bonds_.break_log().size();
+  const auto& p = world_.particles();
+  const std::size_t n = p.size();
+  radius_.resize(n);
+  mass_.resize(n);
+  x_begin_.resize(n);
+  x_end_.resize(n);
+  local_shear_.assign(n, 0.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    radius_[p.id[i]] = p.radius[i];
+    mass_[p.id[i]] = p.mass[i];
+  }
+}
+
+void CoupledSample::begin_macro_step() {
+  const auto& p = world_.particles();
+  for (std::size_t i = 0; i < p.size(); ++i) x_begin_[p.id[i]] = p.x[i];
+  t_dem_begin_ = world_.time_s();
+}
+
+void CoupledSample::step_dem(std::uint64_t steps) { world_.advance(steps); }
+
+void CoupledSample::kinetics_advance(double physical_s, double shear_rate_per_s, MacroRecord& r) {
+  if (physical_s > 0.0) {
+    const kinetics::PopulationStep s =
+        integrator_.advance(state_.population, physical_s, shear_rate_per_s);
+    state_.population = s.state;
+    r.kinetics_negative_clamps = s.stats.negative_clamps;
+  }
+  r.physical_s = physical_s;
+}
+
+MacroRecord CoupledSample::end_macro_step(double physical_s) {
+  MacroRecord r;
+  const auto& p = world_.particles();
+  for (std::size_t i = 0; i < p.size(); ++i) x_end_[p.id[i]] = p.x[i];
+  r.dem_window_s = world_.time_s() - t_dem_begin_;
+  if (physical_s <= 0.0) physical_s = r.dem_window_s * options_.physical_per_dem;
+  if (r.dem_window_s > 0.0) {
+    const coupling::StrainRateField f = coupling::strain_rate_from_displacements(
+        x_begin_, x_end_, radius_, mass_, r.dem_window_s, options_.strain);
+    r.shear_rate_dem_per_s = f.mean_per_s;
+    r.shear_rate_p90_per_s = f.p90_per_s;
+    r.strain_not_fitted = f.not_fitted;
+    for (std::size_t k = 0; k < f.shear_rate_per_s.size(); ++k)
+      local_shear_[k] = std::isfinite(f.shear_rate_per_s[k]) ? f.shear_rate_per_s[k] : 0.0;
+  }
+  kinetics_advance(physical_s, r.shear_rate_dem_per_s, r);
+  apply_topology(r);
+  return r;
+}
+
+MacroRecord CoupledSample::rest(double physical_s) {
+  MacroRecord r;
+  std::fill(local_shear_.begin(), local_shear_.end(), 0.0);
+  kinetics_advance(physical_s, 0.0, r);
+  apply_topology(r);
+  return r;
+}
+
+MacroRecord CoupledSample::advance_kinetics(double physical_s, double shear_rate_per_s) {
+  MacroRecord r;
+  r.shear_rate_dem_per_s = shear_rate_per_s;
+  kinetics_advance(physical_s, shear_rate_per_s, r);
+  apply_topology(r);
+  return r;
+}
+
+MacroRecord CoupledSample::reclassify_now() {
+  MacroRecord r;
+  apply_topology(r);
+  return r;
+}
+
+void CoupledSample::apply_topology(MacroRecord& r) {
+  const auto& p = world_.particles();
+  const std::size_t n = p.size();
+  // bonds the DEM broke by stress since the last reclassification (counted once: the plan
+  // starts from the classes they left)
+  const auto& log = bonds_.break_log();
+  for (std::size_t k = state_.break_log_seen; k < log.size(); ++k)
+    if (is_stress_break(log[k].cause)) ++r.bonds_broken_by_stress;
+
+  // the view: particles by persistent id, touching and bonded pairs
+  coupling::TopologyView view;
+  view.id.resize(n);
+  view.clump.resize(n);
+  view.local_shear = local_shear_;
+  for (std::size_t i = 0; i < n; ++i) {
+    view.id[p.id[i]] = p.id[i];
+    view.clump[p.id[i]] = p.clump[i];
+  }
+  for (const dem::ContactInfo& c : world_.contacts()) {
+    if (c.state == dem::PairState::same_clump) continue;
+    view.pairs.push_back({c.id_i, c.id_j, c.state == dem::PairState::bonded, c.overlap >= 0.0});
+  }
+  const coupling::DemTargets targets = coupling::dem_targets(params_, state_.population, n);
+  const coupling::TopologyPlan plan =
+      coupling::plan_topology(view, targets.counts, options_.seed ^ 0x7468697865ULL);
+
+  const Totals before = totals(world_);
+  const std::vector<dem::Vec3> p_before = momenta_by_id(world_);
+  if (!plan.delete_bonds.empty()) r.bonds_deleted = bonds_.delete_bonds(world_, plan.delete_bonds).deleted;
+  for (const auto& ids : plan.merges) clumps_.merge(world_, ids);
+  r.clump_merges = plan.merges.size();
+  if (!plan.create_bonds.empty()) {
+    const dem::BondCreation made = bonds_.create_bonds(world_, plan.create_bonds);
+    r.bonds_made = made.created;
+    r.bonds_refused = made.refused.size();
+  }
+  // Eqs 16–17 on every bond; create_bonds and set_bond_stiffness re-check the time step
+  bonds_.set_bond_stiffness(world_, targets.bond.k_nt_N_per_m, targets.bond.k_st_N_per_m);
+  const Totals after = totals(world_);
+  const double tol = 1e-12 * std::max(before.mass, 1e-300);
+  if (after.count != before.count || std::abs(after.mass - before.mass) > tol ||
+      (after.momentum - before.momentum).norm() > 1e-9 * before.momentum_scale + 1e-300) {
+    const std::vector<dem::Vec3> p_after = momenta_by_id(world_);
+    std::size_t worst = 0;
+    double worst_change = -1.0;
+    for (std::size_t k = 0; k < p_after.size() && k < p_before.size(); ++k)
+      if ((p_after[k] - p_before[k]).norm() > worst_change) {
+        worst_change = (p_after[k] - p_before[k]).norm();
+        worst = k;
+      }
+    std::ostringstream m;
+    m << "reclassification at macro step " << state_.macro_steps << " (t = " << state_.population.t_s
+      << " s, DEM step " << world_.step_count() << ") did not conserve the sample: particles "
+      << before.count << " -> " << after.count << ", mass " << before.mass << " -> " << after.mass
+      << " kg, momentum change " << (after.momentum - before.momentum).norm()
+      << " kg m/s; largest change at particle id " << worst << " (" << worst_change << " kg m/s)";
+    throw ConservationError(m.str());
+  }
+  state_.break_log_seen = bonds_.break_log().size();
+  ++state_.macro_steps;
+
+  r.target_clumped = targets.counts.clumped;
+  r.target_flocculated = targets.counts.flocculated;
+  r.target_dispersed = targets.counts.dispersed;
+  r.clumped_excess = plan.clumped_excess;
+  r.unmet_flocculated = plan.unmet_flocculated;
+  r.k_nt_N_per_m = targets.bond.k_nt_N_per_m;
+  r.k_st_N_per_m = targets.bond.k_st_N_per_m;
+  fill_counts(r);
+}
+
+void CoupledSample::fill_counts(MacroRecord& r) const {
+  const auto& p = world_.particles();
+  r.t_s = state_.population.t_s;
+  r.t_dem_s = world_.time_s();
+  r.x_h = state_.population.x_h;
+  r.x_d = state_.population.x_d;
+  r.x_f = state_.population.x_f;
+  r.clumped = r.flocculated = r.dispersed = 0;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    (p.class_id[i] == 2 ? r.clumped : p.class_id[i] == 1 ? r.flocculated : r.dispersed)++;
+  r.bonds = bonds_.size();
+  r.clumps = clumps_.size();
+  r.dt_s = world_.dt_s();
+  r.dt_ratio = world_.time_step().ratio;
+}
+
+}  // namespace thixodem::driver

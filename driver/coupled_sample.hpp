@@ -1,0 +1,126 @@
+#pragma once
+// One sample of mortar, kinetics and DEM together: the macro step of the coupled run (the
+// design's loop, docs/COUPLING.md). At each macro step of DEM time Δt_M:
+//   1. the DEM steps Δt_M (the caller samples the rotor torque in between: step_dem());
+//   2. shear rate ← DEM: the sample mean of the local strain rate over the step
+//      (coupling/strain_rate.hpp), from the positions at its start and end;
+//   3. kinetics: the population state advances by the physical time the step stands for at
+//      that shear rate (kinetics::PopulationIntegrator::advance);
+//   4. reclassification: Eq 15's targets (coupling/dem_targets.hpp) realised as bonds made and
+//      deleted and clumps merged (coupling/topology_planner.hpp), from the DEM's actual state,
+//      with the conservation of particle count, mass and momentum checked;
+//   5. stiffness: k_nt, k_st of Eqs 16–17 on every bond, the time step re-checked.
+// A rest is step 3 alone with γ̇ = 0 (the DEM is frozen: no steps on a sample that does not
+// move), then 4 and 5 with the local shear zero.
+//
+// Everything a macro step did is returned as a MacroRecord (one time-series row).
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "coupling/strain_rate.hpp"
+#include "dem/bond_network.hpp"
+#include "dem/clump_system.hpp"
+#include "dem/world.hpp"
+#include "kinetics/parameters.hpp"
+#include "kinetics/population_ode.hpp"
+#include "kinetics/rates.hpp"
+
+namespace thixodem::driver {
+
+struct MacroRecord {
+  // when
+  double t_s = 0.0;          // physical time since mixing (the kinetics' clock)
+  double t_dem_s = 0.0;      // the DEM's clock
+  double dem_window_s = 0.0; // DEM time of this macro step (0 for a rest)
+  double physical_s = 0.0;   // physical time this record advanced the kinetics by
+  // shear rate
+  double shear_rate_dem_per_s = 0.0;  // sample mean (the kinetics' input)
+  double shear_rate_p90_per_s = 0.0;
+  std::size_t strain_not_fitted = 0;
+  // kinetics
+  double x_h = 0.0, x_d = 0.0, x_f = 0.0;
+  long kinetics_negative_clamps = 0;
+  // Eq 15 targets and the DEM's counts after the reclassification
+  long target_clumped = 0, target_flocculated = 0, target_dispersed = 0;
+  long clumped = 0, flocculated = 0, dispersed = 0;
+  long clumped_excess = 0, unmet_flocculated = 0;
+  // topology
+  std::size_t bonds = 0, clumps = 0;
+  std::size_t bonds_made = 0, bonds_deleted = 0, bonds_broken_by_stress = 0;
+  std::size_t bonds_refused = 0, clump_merges = 0;
+  // Eqs 16–17 and the time step
+  double k_nt_N_per_m = 0.0, k_st_N_per_m = 0.0;
+  double dt_s = 0.0, dt_ratio = 0.0;
+};
+
+struct CoupledSampleOptions {
+  kinetics::PopulationOptions ode;
+  coupling::StrainRateOptions strain;
+  std::uint64_t seed = 1;
+  // the physical time one second of DEM time stands for in a macro step (1: real time)
+  double physical_per_dem = 1.0;
+};
+
+// The bookkeeping that must survive a restart (with the world, bonds, clumps).
+struct CoupledSampleState {
+  kinetics::PopulationState population;
+  std::uint64_t macro_steps = 0;
+  std::size_t break_log_seen = 0;  // entries of the bond network's log already counted
+};
+
+class CoupledSample {
+ public:
+  // `world` must be initialised with `bonds` registered as its bonded law and `clumps` as an
+  // extension; the population starts from `start` (the mixing state for a fresh sample).
+  CoupledSample(dem::World& world, dem::BondNetwork& bonds, dem::ClumpSystem& clumps,
+                const kinetics::KineticParameters& params, const CoupledSampleOptions& options,
+                const kinetics::PopulationState& start);
+
+  // The DEM's share of a macro step: `steps` steps (the caller records torques between calls).
+  void begin_macro_step();                 // remembers the positions at the start
+  void step_dem(std::uint64_t steps);
+  // Ends the macro step begun by begin_macro_step: shear rate, kinetics over `physical_s`
+  // (0: the DEM time elapsed × physical_per_dem), reclassification, stiffness.
+  MacroRecord end_macro_step(double physical_s = 0.0);
+  // A rest of `physical_s` with the DEM frozen, then the reclassification and stiffness.
+  MacroRecord rest(double physical_s);
+  // Kinetics only over `physical_s` at `shear_rate_per_s` (the rest of a speed level whose DEM
+  // window ended early), then the reclassification and stiffness with the last local shear.
+  MacroRecord advance_kinetics(double physical_s, double shear_rate_per_s);
+  // The reclassification and stiffness for the current population (no time passes): used once
+  // at the start of a test.
+  MacroRecord reclassify_now();
+
+  const kinetics::PopulationState& population() const { return state_.population; }
+  const CoupledSampleState& state() const { return state_; }
+  void restore(const CoupledSampleState& s) { state_ = s; }
+  const std::vector<double>& local_shear_by_id() const { return local_shear_; }
+  const kinetics::KineticParameters& parameters() const { return params_; }
+
+ private:
+  void apply_topology(MacroRecord& r);
+  void fill_counts(MacroRecord& r) const;
+  void kinetics_advance(double physical_s, double shear_rate_per_s, MacroRecord& r);
+
+  dem::World& world_;
+  dem::BondNetwork& bonds_;
+  dem::ClumpSystem& clumps_;
+  kinetics::KineticParameters params_;
+  CoupledSampleOptions options_;
+  kinetics::PopulationIntegrator integrator_;
+  CoupledSampleState state_;
+  std::vector<dem::Vec3> x_begin_, x_end_;  // by persistent id
+  std::vector<double> radius_, mass_;        // by persistent id
+  std::vector<double> local_shear_;          // by persistent id, last measured (0 at rest)
+  double t_dem_begin_ = 0.0;
+};
+
+// Thrown when a reclassification would not conserve what it must (a bug, never bad input).
+class ConservationError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+}  // namespace thixodem::driver
