@@ -80,6 +80,7 @@ void CoupledSample::kinetics_advance(double physical_s, double shear_rate_per_s,
     r.kinetics_negative_clamps = s.stats.negative_clamps;
   }
   r.physical_s = physical_s;
+  r.shear_rate_kinetics_per_s = physical_s > 0.0 ? shear_rate_per_s : 0.0;
 }
 
 MacroRecord CoupledSample::end_macro_step(double physical_s) {
@@ -87,7 +88,6 @@ MacroRecord CoupledSample::end_macro_step(double physical_s) {
   const auto& p = world_.particles();
   for (std::size_t i = 0; i < p.size(); ++i) x_end_[p.id[i]] = p.x[i];
   r.dem_window_s = world_.time_s() - t_dem_begin_;
-  if (physical_s <= 0.0) physical_s = r.dem_window_s * options_.physical_per_dem;
   if (r.dem_window_s > 0.0) {
     const coupling::StrainRateField f = coupling::strain_rate_from_displacements(
         x_begin_, x_end_, radius_, mass_, r.dem_window_s, options_.strain);
@@ -97,7 +97,7 @@ MacroRecord CoupledSample::end_macro_step(double physical_s) {
     for (std::size_t k = 0; k < f.shear_rate_per_s.size(); ++k)
       local_shear_[k] = std::isfinite(f.shear_rate_per_s[k]) ? f.shear_rate_per_s[k] : 0.0;
   }
-  kinetics_advance(physical_s, r.shear_rate_dem_per_s, r);
+  kinetics_advance(physical_s, options_.fixed_shear_rate_per_s.value_or(r.shear_rate_dem_per_s), r);
   apply_topology(r);
   return r;
 }
@@ -113,7 +113,7 @@ MacroRecord CoupledSample::rest(double physical_s) {
 MacroRecord CoupledSample::advance_kinetics(double physical_s, double shear_rate_per_s) {
   MacroRecord r;
   r.shear_rate_dem_per_s = shear_rate_per_s;
-  kinetics_advance(physical_s, shear_rate_per_s, r);
+  kinetics_advance(physical_s, options_.fixed_shear_rate_per_s.value_or(shear_rate_per_s), r);
   apply_topology(r);
   return r;
 }

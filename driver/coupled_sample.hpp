@@ -16,6 +16,8 @@
 // Everything a macro step did is returned as a MacroRecord (one time-series row).
 #include <cstdint>
 #include <memory>
+#include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -39,6 +41,7 @@ struct MacroRecord {
   double shear_rate_dem_per_s = 0.0;  // sample mean (the kinetics' input)
   double shear_rate_p90_per_s = 0.0;
   std::size_t strain_not_fitted = 0;
+  double shear_rate_kinetics_per_s = 0.0;  // what the kinetics were given (0 at rest)
   // kinetics
   double x_h = 0.0, x_d = 0.0, x_f = 0.0;
   long kinetics_negative_clamps = 0;
@@ -59,8 +62,9 @@ struct CoupledSampleOptions {
   kinetics::PopulationOptions ode;
   coupling::StrainRateOptions strain;
   std::uint64_t seed = 1;
-  // the physical time one second of DEM time stands for in a macro step (1: real time)
-  double physical_per_dem = 1.0;
+  // When set, the kinetics take this shear rate instead of the DEM's (the loop's test against
+  // `thixodem kinetics`: the same integration, bit for bit).
+  std::optional<double> fixed_shear_rate_per_s;
 };
 
 // The bookkeeping that must survive a restart (with the world, bonds, clumps).
@@ -81,9 +85,10 @@ class CoupledSample {
   // The DEM's share of a macro step: `steps` steps (the caller records torques between calls).
   void begin_macro_step();                 // remembers the positions at the start
   void step_dem(std::uint64_t steps);
-  // Ends the macro step begun by begin_macro_step: shear rate, kinetics over `physical_s`
-  // (0: the DEM time elapsed × physical_per_dem), reclassification, stiffness.
-  MacroRecord end_macro_step(double physical_s = 0.0);
+  // Ends the macro step begun by begin_macro_step: shear rate, kinetics over `physical_s` of
+  // physical time (0: none — a level whose physical duration is used up), reclassification,
+  // stiffness.
+  MacroRecord end_macro_step(double physical_s);
   // A rest of `physical_s` with the DEM frozen, then the reclassification and stiffness.
   MacroRecord rest(double physical_s);
   // Kinetics only over `physical_s` at `shear_rate_per_s` (the rest of a speed level whose DEM
@@ -98,6 +103,10 @@ class CoupledSample {
   void restore(const CoupledSampleState& s) { state_ = s; }
   const std::vector<double>& local_shear_by_id() const { return local_shear_; }
   const kinetics::KineticParameters& parameters() const { return params_; }
+  dem::World& world() { return world_; }
+  const dem::World& world() const { return world_; }
+  dem::BondNetwork& bonds() { return bonds_; }
+  dem::ClumpSystem& clumps() { return clumps_; }
 
  private:
   void apply_topology(MacroRecord& r);
