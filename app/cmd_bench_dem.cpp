@@ -127,7 +127,7 @@ int run_bench(const BenchArgs& a) {
   std::unique_ptr<dem::BondNetwork> net;
   if (a.bonded) {
     net = std::make_unique<dem::BondNetwork>(dem::BondLaw{1000.0, 400.0, inf, inf, 0.5});
-    w.add_extension(net.get());
+    w.set_bonded_law(net.get());
   }
   w.initialize();  // resolves --threads 0 to the OpenMP default
   const dem::PinningReport pinning =

@@ -1,7 +1,6 @@
-// The bond network: bond pass, break queue, topology operations (docs/BONDS_CLUMPS.md §7).
+// The bond network: its contact-pass kernel, break queue, topology operations
+// (docs/BONDS_CLUMPS.md §7).
 #include "dem/bond_network.hpp"
-
-#include <omp.h>
 
 #include <algorithm>
 #include <cmath>
@@ -369,9 +368,8 @@ void BondNetwork::after_rebuild(World& world) {
 
 void BondNetwork::resort(World& world) {
   // Bonds in the pair list's entry order (rows by particle, already in cell order after a
-  // renumbering): the contact pass then reads the bond storage sequentially, and the separate
-  // bond pass walks the particle arrays nearly in order. Usually the identity between
-  // renumberings: then nothing moves.
+  // renumbering): the contact pass then reads the bond storage sequentially. Usually the
+  // identity between renumberings: then nothing moves.
   const std::size_t nb = bonds_.size();
   if (nb == 0) return;
   const PairList& l = world.pair_list();
@@ -435,96 +433,13 @@ void BondNetwork::bookkeeping(World& world) {
   }
 }
 
-BondPassPolicy BondNetwork::begin_contact_pass(World& world, int buffers) {
+BondedPass BondNetwork::begin_contact_pass(World& world, int buffers) {
   bookkeeping(world);
   queue_.resize(static_cast<std::size_t>(std::max(buffers, 1)));
-  evaluated_this_step_ = true;
-  return BondPassPolicy{bonds_.data(), law_, queue_.data()};
+  policy_ = BondPassPolicy{bonds_.data(), law_, queue_.data()};
+  if (bonds_.empty()) return {};
+  return {&bonded_range_kernel<BondPassPolicy>, &policy_};
 }
-
-void BondNetwork::add_forces(World& world, ForceBuffers& buffers) {
-  // World::initialize evaluates the forces once at t = 0 without a step: no increment then.
-  const double dt = world.step_count() != last_step_ ? world.dt_s() : 0.0;
-  last_step_ = world.step_count();
-  if (evaluated_this_step_) {  // the contact pass did it all
-    evaluated_this_step_ = false;
-    wrote_force_buffers_ = false;
-    return;
-  }
-  wrote_force_buffers_ = true;
-  bookkeeping(world);
-  queue_.resize(static_cast<std::size_t>(buffers.threads()));
-  separate_bond_pass(world, buffers, dt);
-}
-
-void BondNetwork::separate_bond_pass(const World& world, ForceBuffers& buffers, double dt) {
-  const int nbuf = buffers.threads();
-  const std::size_t nbonds = bonds_.size();
-  if (nbonds == 0) return;
-  const Particles& p = world.particles();
-  const Vec3* x = p.x.data();
-  const Vec3* v = p.v.data();
-  const Vec3* w = p.omega.data();
-  const double* r = p.radius.data();
-  BondState* bonds = bonds_.data();
-  const BondLaw law = law_;
-  // Below a few hundred bonds a parallel region costs more than the work; the ranges stay the
-  // same (buffer rb always gets the same bonds), so the result does not depend on this choice.
-#pragma omp parallel num_threads(nbuf) if (nbonds >= 256)
-  {
-    const int t = omp_get_thread_num();
-    const int nth = omp_get_num_threads();
-    for (int rb = t; rb < nbuf; rb += nth) {
-      const auto ub = static_cast<std::size_t>(rb);
-      // contiguous, equal ranges: the result depends on the thread count only through the
-      // order of the per-buffer sums (as the engine's own contact pass)
-      const std::size_t begin = nbonds * ub / static_cast<std::size_t>(nbuf);
-      const std::size_t end = nbonds * (ub + 1) / static_cast<std::size_t>(nbuf);
-      Vec3* F = buffers.force[ub].data();
-      Vec3* T = buffers.torque[ub].data();
-      std::vector<std::uint32_t>& queue = queue_[ub];
-      // Bonds are sorted by particle (resort): the loads of a run of bonds sharing i are
-      // summed in registers and written once.
-      std::uint32_t i_run = begin < end ? bonds[begin].i : 0U;
-      Vec3 f_run = Vec3::Zero(), t_run = Vec3::Zero();
-      for (std::size_t s = begin; s < end; ++s) {
-        BondState& b = bonds[s];
-        const std::uint32_t i = b.i, j = b.j;
-        if (i != i_run) {
-          F[i_run] += f_run;
-          T[i_run] += t_run;
-          f_run.setZero();
-          t_run.setZero();
-          i_run = i;
-        }
-        const BondGeometryNow g = geometry_now(x[i], x[j], r[i], r[j]);
-        BondKinematics k;
-        k.n = g.n;
-        // v_rel exactly as the engine's contact pass forms it (dem/contact_pass.cpp), so that
-        // the bond gets bit-identical kinematics whether this pass or the contact pass
-        // (BondPassPolicy) evaluates it
-        k.v_rel = (v[j] - v[i]) - (g.arm_i * w[i] + g.arm_j * w[j]).cross(g.n);
-        k.omega_i = w[i];
-        k.omega_j = w[j];
-        k.arm_i = g.arm_i;
-        k.arm_j = g.arm_j;
-        k.dt = dt;
-        const BondLoad load = step_bond(b, law, k);
-        F[j] += load.force_j;
-        T[j] += load.torque_j;
-        f_run -= load.force_j;
-        t_run += load.torque_i;
-        // division- and root-free form of bond_break_mode (end_of_step re-tests with it)
-        if (bond_meets_strength(b, law)) queue.push_back(static_cast<std::uint32_t>(s));
-      }
-      if (begin < end) {
-        F[i_run] += f_run;
-        T[i_run] += t_run;
-      }
-    }
-  }
-}
-
 
 void BondNetwork::end_of_step(World& world) {
   scratch_slots_.clear();
@@ -600,8 +515,6 @@ void BondNetwork::restore(World& world, const BondNetworkCheckpoint& c) {
     if (bond_count_[k] > 0 && p.clump[k] < 0) world.set_class(k, ParticleClass::flocculated);
   log_ = c.log;
   for (auto& q : queue_) q.clear();
-  evaluated_this_step_ = false;
-  last_step_ = world.step_count();
   seen_rebuild_ = world.rebuild_count();
 }
 

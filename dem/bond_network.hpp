@@ -1,28 +1,24 @@
 #pragma once
-// The parallel-bond network inside the engine (issue 4, phase 2): the bonds of the physically
-// flocculated particles (paper §2.1, Fig. 1(b)) as a StepExtension of dem/world.hpp.
+// The parallel-bond network inside the engine: the bonds of the physically flocculated
+// particles (paper §2.1, Fig. 1(b)) as the world's BondedLaw (dem/bonded_law.hpp,
+// World::set_bonded_law).
 //
 // What it owns: every intact bond (dem/parallel_bond.hpp's BondState, i and j = CURRENT particle
 // indices, remapped in on_reorder), the one BondLaw they share (Eqs 16-17 change it at every
 // macro step), the per-thread break queues and the log of every bond that ended.
 //
 // How it takes part in a step (dem/step_extension.hpp; docs/BONDS_CLUMPS.md §7.1 gives the order):
-//   contact pass — by default the engine evaluates the bonds INSIDE its contact pass
-//                 (dem/contact_pass.cpp, BondPassPolicy): first begin_contact_pass() does the
-//                 after-rebuild bookkeeping — bonds whose two particles are now in one clump end
-//                 as "absorbed into clump", bonds whose pair fell out of the pair list
-//                 (World::lost_pairs(); the list keeps bonded pairs at any distance, so this
-//                 no longer happens in the engine) end as "separated beyond list reach", and the
-//                 bonds are re-sorted into the list's entry order (sequential access in the
-//                 pass); then each range of the pass updates the bonds of its pairs from the
-//                 geometry it has already computed and scatters their loads with its own (one
-//                 pass over memory, no extension writing other ranges' buffers). Bonds that meet
-//                 σ ≥ σ_c or τ ≥ τ_c after their update are queued per range (no topology
-//                 change in the pass).
-//   add_forces  — nothing more when the contact pass evaluated the bonds this step; otherwise
-//                 (set_evaluated_in_contact_pass(false), or a network the engine cannot see
-//                 because it is wrapped in another extension) the same bookkeeping and the
-//                 separate BOND PASS: every intact bond, contiguous ranges per buffer.
+//   contact pass — begin_contact_pass() first does the after-rebuild bookkeeping — bonds whose
+//                 two particles are now in one clump end as "absorbed into clump", bonds whose
+//                 pair fell out of the pair list (World::lost_pairs(); the list keeps bonded
+//                 pairs at any distance, so this no longer happens in the engine) end as
+//                 "separated beyond list reach", and the bonds are re-sorted into the list's
+//                 entry order (sequential access in the pass) — then hands the engine its
+//                 range kernel with BondPassPolicy inlined: each range of the pass updates the
+//                 bonds of its pairs from the geometry it has already computed and scatters
+//                 their loads with its own (one pass over memory, no range writing another
+//                 range's buffer). Bonds that meet σ ≥ σ_c or τ ≥ τ_c after their update are
+//                 queued per range (no topology change in the pass).
 //   end_of_step — the queued breaks, merged and sorted by slot (independent of the thread
 //                 count), are applied: log entry, pair back to PairState::dispersed (it keeps
 //                 colliding through the viscous damping contact), bond removed from storage.
@@ -42,6 +38,7 @@
 #include <string_view>
 #include <vector>
 
+#include "dem/bonded_law.hpp"
 #include "dem/pair_laws.hpp"
 #include "dem/parallel_bond.hpp"
 #include "dem/step_extension.hpp"
@@ -132,9 +129,9 @@ THIXODEM_BOND_INLINE bool bond_meets_strength(const BondState& b, const BondLaw&
   return tensile || shear;
 }
 
-// The bond law as the contact pass's BondedLaw policy (dem/pair_laws.hpp): the engine evaluates
-// each bond inside its own pair loop, where the geometry, the kinematics and the force scatter
-// are already computed (docs/BONDS_CLUMPS.md §7.12). Obtained from
+// The bond law as the contact pass's bonded-pair policy (dem/pair_laws.hpp): the engine
+// evaluates each bond inside its own pair loop, where the geometry, the kinematics and the
+// force scatter are already computed (docs/BONDS_CLUMPS.md §7.3). Set up by
 // BondNetwork::begin_contact_pass() each step. The pass's pair (its owner first) may be the
 // bond's pair in the other orientation: the kinematics are then mirrored into the bond's frame
 // and the loads mirrored back.
@@ -163,7 +160,7 @@ struct BondPassPolicy {
   }
 };
 
-class BondNetwork final : public StepExtension {
+class BondNetwork final : public BondedLaw {
  public:
   // Throws std::invalid_argument for a bad law (check_bond_law).
   explicit BondNetwork(const BondLaw& law);
@@ -210,16 +207,10 @@ class BondNetwork final : public StepExtension {
   double critical_time_step_with(const World& world, double k_n, double k_s) const;
   double time_step_ratio(const World& world) const;  // dt / critical_time_step
 
-  // ---- evaluation inside the engine's contact pass (the default; see BondPassPolicy) ----
-  // Called by the contact pass (dem/contact_pass.cpp) before it runs: the after-rebuild
-  // bookkeeping, then the policy for this pass (`buffers` = the pass's force buffers); marks
-  // the bonds as evaluated for this step (add_forces then does nothing). Valid until the next
-  // topology change (create/delete/restore, end_of_step).
-  BondPassPolicy begin_contact_pass(World& world, int buffers);
-  // false: the separate bond pass in add_forces (kept for comparison, and used automatically
-  // when the engine's contact pass did not evaluate the bonds in a step).
-  void set_evaluated_in_contact_pass(bool on) { evaluated_in_contact_pass_ = on; }
-  bool evaluated_in_contact_pass() const { return evaluated_in_contact_pass_; }
+  // ---- BondedLaw: evaluation inside the engine's contact pass ----
+  // The after-rebuild bookkeeping, then the pass's kernel with BondPassPolicy (`buffers` = the
+  // pass's force buffers, one break queue each); no kernel when there is no bond.
+  BondedPass begin_contact_pass(World& world, int buffers) override;
 
   // ---- checkpoint ----
   BondNetworkCheckpoint checkpoint(const World& world) const;
@@ -230,9 +221,6 @@ class BondNetwork final : public StepExtension {
 
   // ---- StepExtension ----
   void on_reorder(std::span<const std::uint32_t> old_index) override;
-  void add_forces(World& world, ForceBuffers& buffers) override;
-  // false when the contact pass evaluated the bonds (only the separate pass writes buffers)
-  bool wrote_force_buffers() const override { return wrote_force_buffers_; }
   void end_of_step(World& world) override;
 
  private:
@@ -240,7 +228,6 @@ class BondNetwork final : public StepExtension {
   void bookkeeping(World& world);  // after_rebuild once per rebuild
   void after_rebuild(World& world);
   void resort(World& world);
-  void separate_bond_pass(const World& world, ForceBuffers& buffers, double dt);
   void recheck_or_undo_creation(World& world, std::size_t first_new);
   // Ends the bonds at the given slots (sorted ascending, unique): log, pair state, storage.
   void end_bonds(World& world, std::span<const std::uint32_t> slots, std::span<const BondEnd> causes);
@@ -253,11 +240,8 @@ class BondNetwork final : public StepExtension {
   std::vector<BondEndRecord> log_;
   std::vector<std::uint32_t> scratch_slots_;
   std::vector<BondEnd> scratch_causes_;
-  std::uint64_t last_step_ = 0;     // World::step_count() of the last bond pass
+  BondPassPolicy policy_;           // the contact pass's view of this step (begin_contact_pass)
   std::uint64_t seen_rebuild_ = 0;  // World::rebuild_count() already handled
-  bool evaluated_in_contact_pass_ = true;
-  bool evaluated_this_step_ = false;  // begin_contact_pass ran since the last add_forces
-  bool wrote_force_buffers_ = true;   // the last add_forces ran the separate bond pass
 };
 
 // For `thixodem bench dem --bonded` and tests: bonds every pair that touches now (overlap > 0,

@@ -11,6 +11,7 @@
 #include <limits>
 #include <stdexcept>
 
+#include "dem/bonded_law.hpp"
 #include "dem/integrator.hpp"
 
 namespace thixodem::dem {
@@ -73,6 +74,23 @@ std::size_t World::add_wall_set(WallSet set) {
 }
 
 void World::add_extension(StepExtension* extension) { extensions_.push_back(extension); }
+
+void World::set_bonded_law(BondedLaw* law) {
+  if (law && law != bonded_law_ &&
+      std::find(extensions_.begin(), extensions_.end(), static_cast<StepExtension*>(law)) != extensions_.end())
+    throw SetupError("set_bonded_law: this law is registered as a plain extension already "
+                     "(register a bonded law with set_bonded_law only)");
+  auto old = std::find(extensions_.begin(), extensions_.end(), static_cast<StepExtension*>(bonded_law_));
+  if (bonded_law_ && old != extensions_.end()) {
+    if (law)
+      *old = law;
+    else
+      extensions_.erase(old);
+  } else if (law) {
+    extensions_.push_back(law);
+  }
+  bonded_law_ = law;
+}
 
 std::optional<std::size_t> World::find_wall_set(const std::string& name) const {
   for (std::size_t k = 0; k < wall_defs_.size(); ++k)

@@ -124,6 +124,7 @@ struct WallContactInfo {
 };
 
 struct WorldCheckpoint;  // dem/world_checkpoint.hpp
+class BondedLaw;        // dem/bonded_law.hpp
 
 class World {
  public:
@@ -134,6 +135,13 @@ class World {
                            const Vec3& v = Vec3::Zero(), const Vec3& omega = Vec3::Zero());
   std::size_t add_wall_set(WallSet set);
   void add_extension(StepExtension* extension);  // not owned; must outlive the world's use
+  void add_extension(BondedLaw* law) = delete;  // a bonded law: set_bonded_law
+  // The law of the bonded pairs (not owned): the contact pass evaluates it for every bonded
+  // list entry (dem/bonded_law.hpp), and it takes part in the step as an extension too, its
+  // hooks in the order of registration. One at most: a later call puts the new law in the old
+  // one's place (its hooks too: same position), nullptr removes it. Between steps.
+  void set_bonded_law(BondedLaw* law);
+  BondedLaw* bonded_law() const { return bonded_law_; }
   // Validates everything (SetupError with a clear message), chooses and checks Δt, sets up the
   // grid, renumbers particles in cell order, builds the lists and evaluates the forces at t = 0.
   void initialize();
@@ -245,6 +253,7 @@ class World {
   std::vector<WallSetState> wall_state_;
   std::vector<WallElementWorld> elements_;
   std::vector<StepExtension*> extensions_;
+  BondedLaw* bonded_law_ = nullptr;  // also in extensions_
   PairList pairs_, pairs_old_;
   WallContactList wall_contacts_, wall_contacts_old_;
   CellGrid grid_;

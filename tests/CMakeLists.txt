@@ -9,7 +9,8 @@ add_subdirectory(coupling)
 add_subdirectory(dem_physics)
 add_subdirectory(dem_io)
 
-# Module boundaries: kinetics and dem never include each other; only coupling sees both.
+# Module boundaries: kinetics and dem never include each other; only coupling sees both; the
+# DEM engine core (the contact pass, the world) includes no bond or clump header.
 add_test(NAME "module boundaries: kinetics and dem are independent"
          COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/module_boundaries.cmake)

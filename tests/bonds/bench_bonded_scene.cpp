@@ -1,16 +1,14 @@
 // Bonded / unbonded speed of the standard bench scene (not a test: a measurement driver).
 //
 //   bench_bonded_scene [threads=1] [settle_steps=5000] [steps=1000] [rounds=3] [breakable=0]
-//                      [separate=0]
 //
-// Builds D's standard scene (dem/standard_scenes.hpp: 5903 spheres in the beaker), settles it
+// Builds the standard scene (dem/standard_scenes.hpp: 5903 spheres in the beaker), settles it
 // unbonded, then alternates, `rounds` times: `steps` steps unbonded, bond every touching pair
 // (bond_all_touching_pairs), `steps` steps bonded, delete every bond. Reports particle-steps/s
 // of each phase (median over rounds) and their ratio. Bond law: Table 4 series 1 stiffness
 // (k_n 1000, k_s 400 N/m, l 0.5); strengths +∞ by default so that every contact stays bonded
 // while timed (the break test still runs every step), or σ_c 550, τ_c 22 Pa with breakable=1.
-// separate=1 evaluates the bonds in the network's own pass (add_forces) instead of inside the
-// engine's contact pass (the default). Times are process CPU seconds (std::clock), which a
+// The bonds are evaluated inside the engine's contact pass (World::set_bonded_law). Times are process CPU seconds (std::clock), which a
 // shared machine disturbs less than the wall clock; the Δt of the scene (1e-4 s) is kept
 // (dt/dt_crit with the bonds 0.68: stable).
 #include <algorithm>
@@ -44,15 +42,13 @@ int main(int argc, char** argv) {
   const std::uint64_t steps = argc > 3 ? std::strtoull(argv[3], nullptr, 10) : 1000;
   const int rounds = argc > 4 ? std::atoi(argv[4]) : 3;
   const bool breakable = argc > 5 && std::atoi(argv[5]) != 0;
-  const bool separate = argc > 6 && std::atoi(argv[6]) != 0;
 
   StandardScene scene;
   World w(standard_config(scene, threads), scene.contact, scene.contact);
   populate_standard_world(w, scene);
   const double inf = std::numeric_limits<double>::infinity();
   BondNetwork net(BondLaw{1000.0, 400.0, breakable ? 550.0 : inf, breakable ? 22.0 : inf, 0.5});
-  net.set_evaluated_in_contact_pass(!separate);
-  w.add_extension(&net);
+  w.set_bonded_law(&net);
   w.initialize();
   const auto t0 = std::chrono::steady_clock::now();
   w.advance(settle);
@@ -81,12 +77,12 @@ int main(int argc, char** argv) {
     for (const BondState& b : net.bonds()) all.push_back({w.particles().id[b.i], w.particles().id[b.j]});
     net.delete_bonds(w, all);
   }
-  std::printf("{\"particles\": %zu, \"threads\": %d, \"steps\": %llu, \"separate_bond_pass\": %s, "
+  std::printf("{\"particles\": %zu, \"threads\": %d, \"steps\": %llu, "
               "\"unbonded_particle_steps_per_cpu_s\": %.4g, \"bonded_particle_steps_per_cpu_s\": %.4g, "
               "\"bonded_time_ratio_median\": %.4f, \"bonded_time_ratio_min\": %.4f, "
               "\"ratio_of_fastest\": %.4f}\n",
               w.particles().size(), w.threads(), static_cast<unsigned long long>(steps),
-              separate ? "true" : "false", median(unbonded), median(bonded), median(ratios),
+              median(unbonded), median(bonded), median(ratios),
               *std::min_element(ratios.begin(), ratios.end()),
               *std::max_element(unbonded.begin(), unbonded.end()) /
                   *std::max_element(bonded.begin(), bonded.end()));

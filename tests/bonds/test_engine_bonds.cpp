@@ -70,7 +70,7 @@ TEST_CASE("engine: bonded pair under slow tension follows F = k_n stretch and br
   add_pair(w, 1e-8, n);  // not touching: only the bond acts in tension
   BondNetwork net(law);
   KinematicDriver drive;
-  w.add_extension(&net);
+  w.set_bonded_law(&net);
   w.add_extension(&drive);
   w.initialize();
   const std::vector<IdPair> pair{{0, 1}};
@@ -163,7 +163,7 @@ TEST_CASE("engine: bonded pair in pure shear follows F_s = k_s slip and breaks a
   add_pair(w, 1e-8, n);
   BondNetwork net(law);
   KinematicDriver drive;
-  w.add_extension(&net);
+  w.set_bonded_law(&net);
   w.add_extension(&drive);
   w.initialize();
   const std::vector<IdPair> pair{{1, 0}};  // given in the other order: n then points 1 → 0
@@ -246,7 +246,7 @@ TEST_CASE("engine: bonded two-particle oscillator has the analytic normal and tw
                      (I_i / (I_i + I_j)) * w0 * n);
     }
     BondNetwork net(law);
-    w.add_extension(&net);
+    w.set_bonded_law(&net);
     w.initialize();
     const std::vector<IdPair> pair{{0, 1}};
     REQUIRE(net.create_bonds(w, pair).created == 1);
@@ -285,7 +285,7 @@ TEST_CASE("engine: bond critical time step includes the contact springs in paral
   World w(quiet_config(1e-5), bench_contact(), bench_contact());
   add_pair(w, 0.0, n);
   BondNetwork net(law);
-  w.add_extension(&net);
+  w.set_bonded_law(&net);
   w.initialize();
   CHECK(std::isinf(net.critical_time_step(w)));  // no bond yet: no limit
   const std::vector<IdPair> pair{{0, 1}};
@@ -316,7 +316,7 @@ TEST_CASE("engine: bond creation refuses unknown or identical or clumped or alre
   w.add_particle(Vec3(0.030, 0.01, 0.01), 1.5e-3, 2897.0);  // far from all
   BondNetwork net(law);
   ClumpSystem clumps;
-  w.add_extension(&net);
+  w.set_bonded_law(&net);
   w.add_extension(&clumps);
   w.initialize();
   const std::vector<std::uint32_t> members{1, 2};
@@ -339,7 +339,7 @@ TEST_CASE("engine: deleting bonds and changing stiffness keep the pair list and 
   World w(engine_test::pile_config(1), bench_contact(), bench_contact());
   engine_test::add_box_pile(w, 120, 7);
   BondNetwork net(bond_test::series1_law());
-  w.add_extension(&net);
+  w.set_bonded_law(&net);
   w.initialize();
   w.advance(10000);  // settle (0.5 s: the bed is quiet, bonds then survive their first steps)
   const std::size_t created = bond_all_touching_pairs(w, net);
@@ -418,7 +418,7 @@ TEST_CASE("engine: a bonded pair pulled beyond the neighbour list reach stays bo
   add_pair(w, 0.0, n);
   BondNetwork net(law);
   KinematicDriver drive;
-  w.add_extension(&net);
+  w.set_bonded_law(&net);
   w.add_extension(&drive);
   w.initialize();
   const std::vector<IdPair> pair{{0, 1}};
@@ -467,7 +467,7 @@ TEST_CASE("engine: slow tension far beyond the list reach keeps the bond through
   w.add_particle(Vec3(7.5e-3, 2.5e-3, 7.0e-3), 1.5e-3, 2897.0);  // cell (1, 0, 1), never listed
   BondNetwork net(law);
   KinematicDriver drive;
-  w.add_extension(&net);
+  w.set_bonded_law(&net);
   w.add_extension(&drive);
   w.initialize();
   const std::vector<IdPair> pair{{0, 1}};
@@ -553,7 +553,7 @@ TEST_CASE("engine: bonding or stiffening under a fixed time step above the new c
     World w(quiet_config(1.5 * dt_bond), c, c);
     add_pair(w, 0.0, n);
     BondNetwork net(law);
-    w.add_extension(&net);
+    w.set_bonded_law(&net);
     w.initialize();  // stable without bonds
     const TimeStepInfo before = w.time_step();
     REQUIRE(before.dt_crit_s > 1.5 * dt_bond);
@@ -579,7 +579,7 @@ TEST_CASE("engine: bonding or stiffening under a fixed time step above the new c
     World w(quiet_config(0.5 * dt_bond), c, c);
     add_pair(w, 0.0, n);
     BondNetwork net(law);
-    w.add_extension(&net);
+    w.set_bonded_law(&net);
     w.initialize();
     REQUIRE(net.create_bonds(w, pair).created == 1);
     CHECK(w.time_step().dt_crit_s == Approx(dt_bond).epsilon(1e-12));
@@ -605,7 +605,7 @@ TEST_CASE("engine: bonding or stiffening under a fixed time step above the new c
     World w(cfg, c, c);
     add_pair(w, 0.0, n);
     BondNetwork net(law);
-    w.add_extension(&net);
+    w.set_bonded_law(&net);
     w.initialize();
     const double dt_unbonded = w.dt_s();
     REQUIRE(w.time_step().automatic);
@@ -626,94 +626,134 @@ TEST_CASE("engine: bonding or stiffening under a fixed time step above the new c
   }
 }
 
-TEST_CASE("engine: bonds evaluated in the contact pass get what the separate bond pass gives them to rounding") {
-  BondLaw law = bond_test::series1_law();
-  law.tau_c = 2.0;  // some bonds break in the first step: the queues are compared too
-  for (const int threads : {1, 2}) {
-    struct Run {
-      World w;
-      BondNetwork net;
-      Run(const BondLaw& l, int t) : w(engine_test::pile_config(t), bench_contact(), bench_contact()), net(l) {}
-    };
-    Run a(law, threads), b(law, threads);
-    a.net.set_evaluated_in_contact_pass(false);  // a: the separate pass in add_forces
-    REQUIRE(b.net.evaluated_in_contact_pass());  // b: the default, inside the contact pass
-    for (Run* r : {&a, &b}) {
-      engine_test::add_lattice_block(r->w, 5, 5, 3, 1e-3, 5);
-      r->w.add_extension(&r->net);
-      r->w.initialize();
-      // bond every touching pair, half of them given in the other order: their bond frame is
-      // then the mirror of the pass's (owner first) frame
-      std::vector<IdPair> pairs;
-      bool flip = false;
-      for (const ContactInfo& ci : r->w.contacts())
-        if (ci.overlap > 0.0) pairs.push_back(flip ? IdPair{ci.id_j, ci.id_i} : IdPair{ci.id_i, ci.id_j}), flip = !flip;
-      REQUIRE(r->net.create_bonds(r->w, pairs).created == pairs.size());
+// An independent evaluation of every bond for one step: in after_drift (the state the contact
+// pass will see: x(n+1), v(n+1/2), omega(n+1/2)) each bond is copied and stepped by step_bond with
+// its kinematics formed the plain way (contact_point_velocity), its loads summed per particle and
+// its break test taken with bond_break_mode.
+class BondReference final : public StepExtension {
+ public:
+  explicit BondReference(const BondNetwork& net) : net_(net) {}
+  struct Stepped {
+    std::uint32_t id_i, id_j;
+    BondState state;
+    BreakMode breaks;
+  };
+  std::vector<Stepped> bonds;
+  std::vector<Vec3> force, torque;  // Σ bond loads per particle, by persistent id
+  void after_drift(World& w) override {
+    const Particles& p = w.particles();
+    bonds.clear();
+    force.assign(p.size(), Vec3::Zero());
+    torque.assign(p.size(), Vec3::Zero());
+    for (BondState b : net_.bonds()) {
+      const Vec3 d = p.x[b.j] - p.x[b.i];
+      const double dist = d.norm(), overlap = p.radius[b.i] + p.radius[b.j] - dist;
+      BondKinematics k;
+      k.n = d / dist;
+      k.arm_i = p.radius[b.i] - 0.5 * overlap;
+      k.arm_j = p.radius[b.j] - 0.5 * overlap;
+      k.v_rel = contact_point_velocity(p.v[b.i], p.v[b.j], p.omega[b.i], p.omega[b.j], k.n, k.arm_i, k.arm_j);
+      k.omega_i = p.omega[b.i];
+      k.omega_j = p.omega[b.j];
+      k.dt = w.dt_s();
+      const BondLoad l = step_bond(b, net_.law(), k);
+      const std::uint32_t a = p.id[b.i], c = p.id[b.j];
+      force[c] += l.force_j;
+      force[a] -= l.force_j;
+      torque[c] += l.torque_j;
+      torque[a] += l.torque_i;
+      bonds.push_back({a, c, b, bond_break_mode(b, net_.law())});
     }
+  }
+
+ private:
+  const BondNetwork& net_;
+};
+
+TEST_CASE("engine: bonds evaluated in the contact pass get what step_bond gives them from the pair's kinematics") {
+  BondLaw law = bond_test::series1_law();
+  law.tau_c = 2.0;  // some bonds break in the first step: the breaks are compared too
+  for (const int threads : {1, 2}) {
+    // a: the block unbonded; b: the same block, every touching pair bonded, half of them given
+    // in the other order (their bond frame is then the mirror of the pass's, owner-first, one).
+    // Bonds are created stress-free, so both start the step from the same state and loads.
+    World a(engine_test::pile_config(threads), bench_contact(), bench_contact());
+    World b(engine_test::pile_config(threads), bench_contact(), bench_contact());
+    BondNetwork net(law);
+    BondReference reference(net);
+    for (World* w : {&a, &b}) engine_test::add_lattice_block(*w, 5, 5, 3, 1e-3, 5);
+    b.set_bonded_law(&net);
+    b.add_extension(&reference);
+    a.initialize();
+    b.initialize();
+    std::vector<IdPair> pairs;
+    bool flip = false;
+    for (const ContactInfo& ci : b.contacts())
+      if (ci.overlap > 0.0) pairs.push_back(flip ? IdPair{ci.id_j, ci.id_i} : IdPair{ci.id_i, ci.id_j}), flip = !flip;
+    REQUIRE(net.create_bonds(b, pairs).created == pairs.size());
     std::size_t mirrored = 0;
-    for (const BondState& s : b.net.bonds()) mirrored += s.i > s.j;
+    for (const BondState& s : net.bonds()) mirrored += s.i > s.j;
     REQUIRE(mirrored > 20);
-    a.w.step();
-    b.w.step();
-    // the bonds' new state depends only on this step's kinematics: the same to rounding. Not
-    // bit for bit: the two paths compute the pair geometry with different expressions, and a
-    // build with fused multiply-adds (THIXODEM_NATIVE) contracts each differently.
-    REQUIRE(a.net.size() == b.net.size());
+    a.step();
+    b.step();
+    REQUIRE(reference.bonds.size() == pairs.size());
+    // the bonds' new state: the same to rounding (the pass forms the pair geometry with other
+    // expressions, and a build with fused multiply-adds contracts each differently)
     double f_scale = 0.0, m_scale = 0.0;
-    for (const BondState& x : a.net.bonds()) {
-      f_scale = std::max({f_scale, std::abs(x.F_n), x.F_s.norm()});
-      m_scale = std::max({m_scale, std::abs(x.M_n), x.M_s.norm()});
+    for (const auto& r : reference.bonds) {
+      f_scale = std::max({f_scale, std::abs(r.state.F_n), r.state.F_s.norm()});
+      m_scale = std::max({m_scale, std::abs(r.state.M_n), r.state.M_s.norm()});
     }
     REQUIRE(f_scale > 0.0);  // (moments are still zero after one step from rest)
     double df = 0.0, dm = 0.0, dn = 0.0;
-    for (std::size_t s = 0; s < a.net.size(); ++s) {
-      const BondState &x = a.net.bonds()[s], &y = b.net.bonds()[s];
-      REQUIRE(x.i == y.i);
-      REQUIRE(x.j == y.j);
-      REQUIRE(x.status == y.status);
-      df = std::max({df, std::abs(x.F_n - y.F_n), (x.F_s - y.F_s).norm()});
-      dm = std::max({dm, std::abs(x.M_n - y.M_n), (x.M_s - y.M_s).norm()});
-      dn = std::max(dn, (x.normal - y.normal).norm());
+    std::size_t compared = 0, breaking = 0;
+    for (const auto& r : reference.bonds) {
+      const std::int64_t s = net.find(b, r.id_i, r.id_j);
+      breaking += r.breaks != BreakMode::none;
+      REQUIRE((s < 0) == (r.breaks != BreakMode::none));  // broken: ended at the end of the step
+      if (s < 0) continue;
+      const BondState& x = net.bonds()[static_cast<std::size_t>(s)];
+      REQUIRE(b.particles().id[x.i] == r.id_i);  // the bond's own orientation is kept
+      df = std::max({df, std::abs(x.F_n - r.state.F_n), (x.F_s - r.state.F_s).norm()});
+      dm = std::max({dm, std::abs(x.M_n - r.state.M_n), (x.M_s - r.state.M_s).norm()});
+      dn = std::max(dn, (x.normal - r.state.normal).norm());
+      ++compared;
     }
     INFO(threads << " threads: bond force, moment, normal differences " << df / f_scale << ", "
-                 << dm / m_scale << ", " << dn);
+                 << dm / m_scale << ", " << dn << " over " << compared << " bonds");
+    CHECK(compared + breaking == pairs.size());
+    CHECK(compared > 5);
     CHECK(df <= 1e-12 * f_scale);
     CHECK(dm <= 1e-12 * m_scale);
     CHECK(dn <= 1e-14);
-    // the same bonds break, for the same cause, with the same stresses to rounding
-    const auto &log_a = a.net.break_log(), &log_b = b.net.break_log();
-    CHECK(!log_a.empty());
-    REQUIRE(log_a.size() == log_b.size());
-    for (std::size_t k = 0; k < log_a.size(); ++k) {
-      const BondEndRecord &p = log_a[k], &q = log_b[k];
-      CHECK(p.id_i == q.id_i);
-      CHECK(p.id_j == q.id_j);
-      CHECK(p.cause == q.cause);
-      CHECK(p.t_s == q.t_s);
-      CHECK(p.sigma_ratio == Approx(q.sigma_ratio).epsilon(1e-12));
-      CHECK(p.tau_ratio == Approx(q.tau_ratio).epsilon(1e-12));
-      CHECK(std::abs(p.F_n - q.F_n) <= 1e-12 * f_scale);
-      CHECK(std::abs(p.F_s - q.F_s) <= 1e-12 * f_scale);
-      CHECK((p.point - q.point).norm() <= 1e-15);
+    // the bonds that broke are the reference's, each logged once with its cause
+    CHECK(breaking > 0);
+    REQUIRE(net.break_log().size() == breaking);
+    for (const BondEndRecord& e : net.break_log()) {
+      const auto it = std::find_if(reference.bonds.begin(), reference.bonds.end(), [&](const auto& r) {
+        return r.id_i == e.id_i && r.id_j == e.id_j;
+      });
+      REQUIRE(it != reference.bonds.end());
+      CHECK(static_cast<int>(e.cause) == static_cast<int>(it->breaks));
+      CHECK(e.sigma_ratio == Approx(bond_stress(it->state, law).sigma_ratio).epsilon(1e-12));
+      CHECK(e.tau_ratio == Approx(bond_stress(it->state, law).tau_ratio).epsilon(1e-12));
+      CHECK(std::abs(e.F_n - it->state.F_n) <= 1e-12 * f_scale);
+      CHECK(std::abs(e.F_s - it->state.F_s.norm()) <= 1e-12 * f_scale);
     }
-    // particle loads: the same sums in another order
-    double worst = 0.0, scale = 0.0;
-    for (std::size_t i = 0; i < a.w.particles().size(); ++i) {
-      worst = std::max(worst, (a.w.particles().force[i] - b.w.particles().force[i]).norm());
-      scale = std::max(scale, a.w.particles().force[i].norm());
+    // particle loads: the unbonded twin's plus the bonds' (the same sums in another order)
+    double worst = 0.0, worst_t = 0.0, scale = 0.0, scale_t = 0.0;
+    for (std::size_t i = 0; i < b.particles().size(); ++i) {
+      const std::uint32_t id = b.particles().id[i];
+      const std::size_t k = a.index_of(id);
+      worst = std::max(worst, (b.particles().force[i] - a.particles().force[k] - reference.force[id]).norm());
+      worst_t = std::max(worst_t, (b.particles().torque[i] - a.particles().torque[k] - reference.torque[id]).norm());
+      scale = std::max(scale, b.particles().force[i].norm());
+      scale_t = std::max(scale_t, b.particles().torque[i].norm());
     }
-    INFO(threads << " threads: worst force difference / max force = " << worst / scale);
+    INFO(threads << " threads: worst force difference / max force = " << worst / scale
+                 << ", torque " << worst_t / scale_t);
     CHECK(worst <= 1e-13 * scale);
-    // and the two keep agreeing to rounding through rebuilds, renumberings and breaks
-    a.w.advance(300);
-    b.w.advance(300);
-    CHECK(a.net.size() == b.net.size());
-    CHECK(a.net.break_log().size() == b.net.break_log().size());
-    double dx = 0.0;
-    for (std::size_t i = 0; i < a.w.particles().size(); ++i)
-      dx = std::max(dx, (a.w.particles().x[i] - b.w.particles().x[i]).norm());
-    INFO("max position difference after 300 steps " << dx << " m");
-    CHECK(dx < 1e-12);
-    check_bookkeeping(b.w, b.net);
+    CHECK(worst_t <= 1e-13 * scale_t);
+    check_bookkeeping(b, net);
   }
 }

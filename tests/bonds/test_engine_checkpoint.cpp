@@ -23,13 +23,13 @@ using engine_test::Forwarder;
 
 namespace {
 
-// The scene, with the bond network and the clumps behind forwarders so that a restore can put
-// fresh objects in their place.
+// The scene, with the clumps behind a forwarder so that a restore can put a fresh object in
+// their place (the bond network is replaced through World::set_bonded_law).
 struct Scene {
   std::unique_ptr<World> w;
   std::unique_ptr<BondNetwork> net;
   std::unique_ptr<ClumpSystem> clumps;
-  Forwarder f_net, f_clumps;
+  Forwarder f_clumps;
 };
 
 std::vector<std::uint32_t> nearest_free_cluster(const World& w, const Vec3& at, std::size_t count) {
@@ -64,9 +64,8 @@ std::unique_ptr<Scene> make_scene(int threads) {
   law.tau_c = 200.0;
   s->net = std::make_unique<BondNetwork>(law);
   s->clumps = std::make_unique<ClumpSystem>();
-  s->f_net.target = s->net.get();
   s->f_clumps.target = s->clumps.get();
-  s->w->add_extension(&s->f_net);
+  s->w->set_bonded_law(s->net.get());
   s->w->add_extension(&s->f_clumps);
   s->w->initialize();
   bond_all_touching_pairs(*s->w, *s->net);
@@ -149,7 +148,7 @@ TEST_CASE("engine: checkpoint of bonds and clumps round-trips bit-exactly throug
   auto clumps2 = std::make_unique<ClumpSystem>();
   net2->restore(*b->w, *loaded.bonds);
   clumps2->restore(*b->w, *loaded.clumps);
-  b->f_net.target = net2.get();
+  b->w->set_bonded_law(net2.get());
   b->f_clumps.target = clumps2.get();
   b->w->advance(N);
 

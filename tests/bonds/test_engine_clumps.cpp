@@ -202,7 +202,7 @@ TEST_CASE("engine: no listed pair and no contact between members of a clump and 
   engine_test::add_box_pile(w, 120, 3);
   BondNetwork net(bond_test::series1_law());
   ClumpSystem clumps;
-  w.add_extension(&net);
+  w.set_bonded_law(&net);
   w.add_extension(&clumps);
   w.initialize();
   w.advance(10000);

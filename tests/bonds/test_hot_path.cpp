@@ -1,5 +1,5 @@
-// The per-step functions the engine calls in its loops must not allocate (issue 4: no
-// per-contact allocation). Global operator new is replaced in this test executable to count
+// The per-step functions the engine calls in its loops must not allocate (no per-contact
+// allocation). Global operator new is replaced in this test executable to count
 // allocations; the count is read around loops that contain no Catch2 macro.
 #include "bond_test_support.hpp"
 #include "clump_test_support.hpp"
@@ -115,14 +115,14 @@ TEST_CASE("the bond pass without roots agrees with bond_break_mode away from the
   CHECK_FALSE(bond_meets_strength(b, unbreakable));
 }
 
-TEST_CASE("engine: the bond pass and the clump hooks allocate nothing once running") {
+TEST_CASE("engine: the bond network's and the clumps' step hooks allocate nothing once running") {
   BondLaw law = bond_test::series1_law();
   law.sigma_c = law.tau_c = std::numeric_limits<double>::infinity();
   World w(engine_test::pile_config(1), engine_test::bench_contact(), engine_test::bench_contact());
   engine_test::add_lattice_block(w, 5, 5, 3, 1e-3, 2);
   BondNetwork net(law);
   ClumpSystem clumps;
-  w.add_extension(&net);
+  w.set_bonded_law(&net);
   w.add_extension(&clumps);
   w.initialize();
   REQUIRE(bond_all_touching_pairs(w, net) > 100);
@@ -130,13 +130,10 @@ TEST_CASE("engine: the bond pass and the clump hooks allocate nothing once runni
   clumps.merge(w, a);
   clumps.merge(w, b);
   w.advance(20);
-  ForceBuffers buffers;
-  buffers.force.assign(1, std::vector<Vec3>(w.particles().size(), Vec3::Zero()));
-  buffers.torque = buffers.force;
   const long before = allocations.load();
   for (int k = 0; k < 200; ++k) {
     clumps.after_drift(w);
-    net.add_forces(w, buffers);
+    net.begin_contact_pass(w, 1);  // the bonded law's per-step bookkeeping before the pass
     clumps.after_kick(w);
     net.end_of_step(w);
   }
@@ -152,10 +149,10 @@ TEST_CASE("engine: steps with the bonds evaluated in the contact pass allocate n
   engine_test::add_lattice_block(w, 5, 5, 3, 1e-3, 2);
   BondNetwork net(law);
   ClumpSystem clumps;
-  w.add_extension(&net);
+  w.set_bonded_law(&net);
   w.add_extension(&clumps);
   w.initialize();
-  REQUIRE(net.evaluated_in_contact_pass());
+  REQUIRE(w.bonded_law() == &net);
   REQUIRE(bond_all_touching_pairs(w, net) > 100);
   const std::vector<std::uint32_t> a{0, 1, 2};
   clumps.merge(w, a);

@@ -326,7 +326,7 @@ TEST_CASE("a bonded and clumped world restarts bit-identically through checkpoin
     r.w = io::build_dem_world(scene, 1);
     r.net = std::make_unique<BondNetwork>(law);
     r.clumps = std::make_unique<ClumpSystem>();
-    r.w->add_extension(r.net.get());
+    r.w->set_bonded_law(r.net.get());
     r.w->add_extension(r.clumps.get());
     if (bond) {
       r.w->advance(150);  // the pour makes contacts
