@@ -4,7 +4,8 @@
 //   - the parallel-bond stiffnesses of the flocculated ones (Eqs 16–17),
 // and which particles must change class to get there (plan_reclassification).
 //
-// Data flow: kinetics (population state) → here → dem (World::set_class, bonds, clumps).
+// Data flow: kinetics (population state) → here → dem (bonds, clumps; the world derives the
+// particle classes from them, dem::World::class_of_id).
 // Nothing here reaches into either engine's internals: it reads the kinetic state and the
 // DEM's per-particle class ids and persistent ids, and returns plain data.
 #include <cstdint>

@@ -135,10 +135,8 @@ BondCreation BondNetwork::create_bonds(World& world, std::span<const IdPair> pai
     }
     const Vec3 n_ij = (p.x[j] - p.x[i]).normalized();
     bonds_.push_back(create_bond(i, j, p.radius[i], p.radius[j], n_ij, world.time_s(), law_));
-    for (const std::uint32_t k : {i, j}) {
-      ++bond_count_[k];
-      if (p.clump[k] < 0) world.set_class(k, ParticleClass::flocculated);
-    }
+    ++bond_count_[i];  // (the world derives the classes from the marked pair)
+    ++bond_count_[j];
     ++out.created;
   }
   if (out.created > 0) recheck_or_undo_creation(world, bonds_.size() - out.created);
@@ -155,10 +153,8 @@ void BondNetwork::recheck_or_undo_creation(World& world, std::size_t first_new) 
     for (std::size_t s = bonds_.size(); s-- > first_new;) {
       const BondState& b = bonds_[s];
       world.set_pair_state(b.i, b.j, PairState::dispersed, -1);
-      for (const std::uint32_t q : {b.i, b.j}) {
-        --bond_count_[q];
-        release_particle(world, q);
-      }
+      --bond_count_[b.i];
+      --bond_count_[b.j];
       bonds_.pop_back();
     }
     throw SetupError("bonding refused: the " + std::to_string(created) +
@@ -266,19 +262,13 @@ double BondNetwork::time_step_ratio(const World& world) const {
 // ---------------------------------------------------------------------------------------------
 // topology changes
 
-void BondNetwork::release_particle(World& world, std::uint32_t index) {
-  const Particles& p = world.particles();
-  if (bond_count_[index] == 0 && p.clump[index] < 0 &&
-      p.class_id[index] == static_cast<std::uint8_t>(ParticleClass::flocculated))
-    world.set_class(index, ParticleClass::dispersed);
-}
-
 void BondNetwork::end_bonds(World& world, std::span<const std::uint32_t> slots,
                             std::span<const BondEnd> causes) {
   if (slots.empty()) return;
   const Particles& p = world.particles();
   const double t = world.time_s();
   // 1. log (in ascending slot order: independent of the thread count) and release the pairs
+  const std::size_t dispersed_before = stress_breaks_.dispersed_ids.size();
   for (std::size_t k = 0; k < slots.size(); ++k) {
     const std::uint32_t s = slots[k];
     const BondState& b = bonds_[s];
@@ -303,10 +293,21 @@ void BondNetwork::end_bonds(World& world, std::span<const std::uint32_t> slots,
     if (world.pair_state(b.i, b.j) == PairState::bonded &&
         world.pair_law_slot(b.i, b.j) == static_cast<std::int32_t>(s))
       world.set_pair_state(b.i, b.j, PairState::dispersed, -1);
-    for (const std::uint32_t q : {b.i, b.j}) {
-      --bond_count_[q];
-      release_particle(world, q);
+    --bond_count_[b.i];
+    --bond_count_[b.j];
+    // A break by strength: counted, and its particles that it left holding no bond (the world
+    // has just derived their class) are the dispersals it caused.
+    if (is_stress_break(r.cause)) {
+      ++stress_breaks_.bonds;
+      for (const std::uint32_t q : {b.i, b.j})
+        if (p.class_id[q] == static_cast<std::uint8_t>(ParticleClass::dispersed))
+          stress_breaks_.dispersed_ids.push_back(p.id[q]);
     }
+  }
+  if (stress_breaks_.dispersed_ids.size() != dispersed_before) {
+    std::vector<std::uint32_t>& ids = stress_breaks_.dispersed_ids;
+    std::sort(ids.begin(), ids.end());
+    ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
   }
   // 2. remove from storage, highest slot first: the last bond moves into the hole (never one
   //    still to be removed, since those are all lower), and its pair's law_slot follows it.
@@ -433,6 +434,12 @@ void BondNetwork::bookkeeping(World& world) {
   }
 }
 
+StressBreaks BondNetwork::take_stress_breaks() {
+  StressBreaks out = std::move(stress_breaks_);
+  stress_breaks_ = StressBreaks{};
+  return out;
+}
+
 BondedPass BondNetwork::begin_contact_pass(World& world, int buffers) {
   bookkeeping(world);
   queue_.resize(static_cast<std::size_t>(std::max(buffers, 1)));
@@ -511,9 +518,8 @@ void BondNetwork::restore(World& world, const BondNetworkCheckpoint& c) {
     ++bond_count_[b.i];
     ++bond_count_[b.j];
   }
-  for (std::size_t k = 0; k < n; ++k)
-    if (bond_count_[k] > 0 && p.clump[k] < 0) world.set_class(k, ParticleClass::flocculated);
   log_ = c.log;
+  stress_breaks_ = StressBreaks{};
   for (auto& q : queue_) q.clear();
   seen_rebuild_ = world.rebuild_count();
 }

@@ -5,7 +5,8 @@
 //
 // What it owns: every intact bond (dem/parallel_bond.hpp's BondState, i and j = CURRENT particle
 // indices, remapped in on_reorder), the one BondLaw they share (Eqs 16-17 change it at every
-// macro step), the per-thread break queues and the log of every bond that ended.
+// macro step), the per-thread break queues, the log of every bond that ended and the tally of
+// the breaks by strength since the coupling last took it (take_stress_breaks).
 //
 // How it takes part in a step (dem/step_extension.hpp; docs/BONDS_CLUMPS.md §7.1 gives the order):
 //   contact pass — begin_contact_pass() first does the after-rebuild bookkeeping — bonds whose
@@ -24,6 +25,9 @@
 //                 colliding through the viscous damping contact), bond removed from storage.
 // The contact pass gives a bonded pair the viscous contact while it touches (PFC 2004: the bond
 // acts in parallel with the contact springs), so the bond law only adds the bond's own loads.
+//
+// Particle classes are the world's: it derives them from the marked pairs (World::class_of_id:
+// a bonded entry makes a free particle flocculated), so the network never writes a class.
 //
 // Time step: creating bonds and changing their stiffness re-check the world's critical step
 // (World::recheck_time_step): an automatic Δt follows it, a fixed Δt now above it is refused
@@ -80,6 +84,22 @@ struct BondEndRecord {
   Vec3 point = Vec3::Zero();  // contact point (middle of the gap), m
 
   bool operator==(const BondEndRecord&) const = default;
+};
+
+// Causes that are the bond's strength (σ ≥ σ_c, τ ≥ τ_c), not a topology operation.
+constexpr bool is_stress_break(BondEnd cause) noexcept {
+  return cause == BondEnd::tensile || cause == BondEnd::shear || cause == BondEnd::tensile_and_shear;
+}
+
+// The breaks by strength since the tally was last taken, for the coupling's macro step: how
+// many bonds the DEM broke (σ ≥ σ_c or τ ≥ τ_c) and which particles those breaks left holding
+// no bond (free particles: now dispersed), by persistent id, ascending, each once. Deletions,
+// absorptions into a clump and separations are not in it (the coupling's own operations, or
+// topology). docs/BONDS_CLUMPS.md §7.5 says how the coupling uses it: the classes it plans from
+// are the world's current ones, which already show these dispersals.
+struct StressBreaks {
+  std::size_t bonds = 0;
+  std::vector<std::uint32_t> dispersed_ids;
 };
 
 enum class BondRefusal : std::uint8_t {
@@ -167,13 +187,14 @@ class BondNetwork final : public BondedLaw {
 
   // ---- operations of the coupling layer (between steps, after World::initialize) ----
   // Bonds the given pairs, stress-free at their current configuration (a pair with a small gap
-  // is allowed while it is listed: the bond then sits at the middle of the gap). Each bonded
-  // particle that is not clumped gets ParticleClass::flocculated. Refused pairs are returned
+  // is allowed while it is listed: the bond then sits at the middle of the gap); the world then
+  // counts each bonded particle that is not clumped as flocculated. Refused pairs are returned
   // with the reason; the others are bonded in the order given.
   BondCreation create_bonds(World& world, std::span<const IdPair> pairs);
   // Then World::recheck_time_step(): an automatic Δt follows the new critical step; if the
-  // world's fixed Δt is above it, the bonds just created are removed again (no log entry,
-  // classes restored) and the SetupError is rethrown — nothing changed.
+  // world's fixed Δt is above it, the bonds just created are removed again (no log entry; the
+  // pairs unmarked, so the classes are as before) and the SetupError is rethrown — nothing
+  // changed.
   // Removes the bonds of the given pairs (logged with cause `deleted`).
   BondDeletion delete_bonds(World& world, std::span<const IdPair> pairs);
   // Eqs 16-17: new k_n, k_s (N/m) for every bond; stored loads kept unless asked
@@ -190,6 +211,10 @@ class BondNetwork final : public BondedLaw {
   std::span<const BondState> bonds() const { return bonds_; }  // i, j = current indices
   std::size_t size() const { return bonds_.size(); }
   const std::vector<BondEndRecord>& break_log() const { return log_; }
+  // The breaks by strength since the last take_stress_breaks() (or restore); take returns the
+  // tally and starts a new one. Not in the checkpoint: the coupling takes it every macro step.
+  const StressBreaks& stress_breaks() const { return stress_breaks_; }
+  StressBreaks take_stress_breaks();
   // Index of the bond between two particles (persistent ids), or −1.
   std::int64_t find(const World& world, std::uint32_t id_i, std::uint32_t id_j) const;
   // Intact bonds of the particle at current index `index`.
@@ -215,7 +240,7 @@ class BondNetwork final : public BondedLaw {
   // ---- checkpoint ----
   BondNetworkCheckpoint checkpoint(const World& world) const;
   // Replaces the whole state (the world must hold the same particles, e.g. restored from its
-  // own checkpoint); re-marks the bonded pairs in the pair list and the flocculated classes.
+  // own checkpoint); re-marks the bonded pairs in the pair list (the world derives the classes).
   // Throws std::invalid_argument when a bond's pair is unknown or not listed.
   void restore(World& world, const BondNetworkCheckpoint& c);
 
@@ -231,13 +256,13 @@ class BondNetwork final : public BondedLaw {
   void recheck_or_undo_creation(World& world, std::size_t first_new);
   // Ends the bonds at the given slots (sorted ascending, unique): log, pair state, storage.
   void end_bonds(World& world, std::span<const std::uint32_t> slots, std::span<const BondEnd> causes);
-  void release_particle(World& world, std::uint32_t index);
 
   BondLaw law_;
   std::vector<BondState> bonds_;
   std::vector<std::uint32_t> bond_count_;                 // per current particle index
   std::vector<std::vector<std::uint32_t>> queue_;         // per force buffer: slots to break
   std::vector<BondEndRecord> log_;
+  StressBreaks stress_breaks_;
   std::vector<std::uint32_t> scratch_slots_;
   std::vector<BondEnd> scratch_causes_;
   BondPassPolicy policy_;           // the contact pass's view of this step (begin_contact_pass)

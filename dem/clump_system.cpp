@@ -94,10 +94,8 @@ void ClumpSystem::mark_members(World& world) {
   const Particles& p = world.particles();
   for (std::size_t c = 0; c < bodies_.size(); ++c)
     for (const std::uint32_t i : index_[c]) {
-      // set_clump requests a rebuild: only where the index really changes
+      // set_clump requests a rebuild (and derives the class): only where the index changes
       if (p.clump[i] != static_cast<std::int32_t>(c)) world.set_clump(i, static_cast<std::int32_t>(c));
-      if (p.class_id[i] != static_cast<std::uint8_t>(ParticleClass::clumped))
-        world.set_class(i, ParticleClass::clumped);
     }
 }
 

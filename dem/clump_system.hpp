@@ -38,9 +38,10 @@ class ClumpSystem final : public StepExtension {
  public:
   // Merges the particles with these persistent ids — and, whole, every clump one of them
   // belongs to — into one rigid clump, keeping the total linear and angular momentum
-  // (merge_into_clump). Between steps, after World::initialize. Members get
-  // ParticleClass::clumped; listed member pairs get PairState::same_clump at once and leave the
-  // pair list at the next rebuild (which set_clump requests). Returns the new clump's index.
+  // (merge_into_clump). Between steps, after World::initialize. The members' clump index is set
+  // through World::set_clump (the world then counts them clumped); listed member pairs get
+  // PairState::same_clump at once and leave the pair list at the next rebuild (which set_clump
+  // requests). Returns the new clump's index.
   // Throws std::invalid_argument (nothing changed) for an empty set, an unknown or repeated id.
   std::int32_t merge(World& world, std::span<const std::uint32_t> particle_ids);
 
@@ -52,8 +53,8 @@ class ClumpSystem final : public StepExtension {
   double kinetic_energy() const;  // Σ clump_kinetic_energy, J
 
   ClumpSystemCheckpoint checkpoint() const { return {bodies_}; }
-  // Replaces every body (the world must hold the same particles); marks the members (clump
-  // index, class) without moving them. Throws std::invalid_argument for unknown ids.
+  // Replaces every body (the world must hold the same particles); marks the members' clump
+  // index (World::set_clump, where it differs) without moving them. Throws std::invalid_argument for unknown ids.
   void restore(World& world, const ClumpSystemCheckpoint& c);
 
   // ---- StepExtension ----

@@ -16,8 +16,10 @@
 
 namespace thixodem::dem {
 
-// The paper's three particle states (its Fig. 1). The engine only stores it (for output and
-// for the coupling layer); which contact law a pair gets is the pair's PairState.
+// The paper's three particle states (its Fig. 1). World derives it from the topology and is
+// its one writer (World::class_of_id: in a clump → clumped, holding a bond → flocculated, else
+// dispersed); it is for output and for the coupling layer. Which contact law a pair gets is
+// the pair's PairState.
 enum class ParticleClass : std::uint8_t { dispersed = 0, flocculated = 1, clumped = 2 };
 
 inline double sphere_mass(double radius, double density) {
@@ -42,7 +44,7 @@ struct Particles {
   std::vector<double> inv_mass;     // 1/kg
   std::vector<double> inv_inertia;  // 1/(kg·m²), isotropic sphere
   std::vector<std::uint32_t> id;    // persistent id (insertion order), survives re-ordering
-  std::vector<std::uint8_t> class_id;  // ParticleClass as a byte (0, 1, 2)
+  std::vector<std::uint8_t> class_id;  // ParticleClass as a byte (0, 1, 2); written by World only
   std::vector<std::int32_t> clump;     // clump index, −1 = free particle (moved by the integrator)
 
   std::size_t size() const noexcept { return x.size(); }

@@ -478,6 +478,8 @@ void World::initialize() {
   setup_domain();
   index_of_id_.assign(p_.size(), 0);
   for (std::size_t i = 0; i < p_.size(); ++i) index_of_id_[p_.id[i]] = static_cast<std::uint32_t>(i);
+  bonded_entries_.assign(p_.size(), 0U);
+  bonded_total_ = 0;
   buffers_.force.assign(static_cast<std::size_t>(threads_), std::vector<Vec3>(p_.size(), Vec3::Zero()));
   buffers_.torque.assign(static_cast<std::size_t>(threads_), std::vector<Vec3>(p_.size(), Vec3::Zero()));
   thread_.assign(static_cast<std::size_t>(threads_), ThreadScratch{});
@@ -749,13 +751,35 @@ void World::advance(std::uint64_t steps) {
 // ---------------------------------------------------------------------------------------------
 // coupling API
 
-void World::set_class(std::size_t index, ParticleClass c) {
-  p_.class_id.at(index) = static_cast<std::uint8_t>(c);
-}
-
 void World::set_clump(std::size_t index, std::int32_t clump) {
   p_.clump.at(index) = clump;
+  derive_class(index);
   rebuild_requested_ = true;
+}
+
+void World::derive_class(std::size_t i) {
+  const ParticleClass c = p_.clump[i] >= 0                                  ? ParticleClass::clumped
+                          : i < bonded_entries_.size() && bonded_entries_[i] > 0 ? ParticleClass::flocculated
+                                                                                 : ParticleClass::dispersed;
+  p_.class_id[i] = static_cast<std::uint8_t>(c);
+}
+
+void World::derive_classes() {
+  const std::size_t n = p_.size();
+  // Without a bonded entry now or before, every count is and stays zero: only the clumps
+  // matter (the common case of a rebuild, O(N) and no sweep over the list).
+  if (pairs_.special > 0 || bonded_total_ > 0 || bonded_entries_.size() != n) {
+    bonded_entries_.assign(n, 0U);
+    bonded_total_ = 0;
+    for (std::size_t i = 0; i + 1 < pairs_.offset.size() && i < n; ++i)
+      for (std::uint32_t e = pairs_.offset[i]; e < pairs_.offset[i + 1]; ++e)
+        if (pairs_.state[e] == PairState::bonded) {
+          ++bonded_entries_[i];
+          ++bonded_entries_[pairs_.j[e]];
+          bonded_total_ += 2;
+        }
+  }
+  for (std::size_t i = 0; i < n; ++i) derive_class(i);
 }
 
 namespace {
@@ -785,6 +809,20 @@ bool World::set_pair_state(std::size_t i, std::size_t j, PairState state, std::i
   if (e < 0) return false;
   const auto k = static_cast<std::size_t>(e);
   const bool was = pairs_.state[k] != PairState::dispersed || pairs_.law_slot[k] >= 0;
+  const bool was_bonded = pairs_.state[k] == PairState::bonded;
+  const bool now_bonded = state == PairState::bonded;
+  if (was_bonded != now_bonded) {
+    for (const std::size_t q : {i, j}) {
+      if (now_bonded) {
+        ++bonded_entries_[q];
+        ++bonded_total_;
+      } else {
+        --bonded_entries_[q];
+        --bonded_total_;
+      }
+      derive_class(q);
+    }
+  }
   pairs_.state[k] = state;
   pairs_.law_slot[k] = law_slot;
   const bool now = state != PairState::dispersed || law_slot >= 0;

@@ -185,17 +185,39 @@ class World {
   const PhaseTimes& phase_times() const { return times_; }
   const CellGrid& grid() const { return grid_; }
 
-  // ---- the API of the coupling layer and of bonds/clumps ----
+  // ---- the particle class (Particles::class_id): derived from the topology ----
+  // The world is the one writer of the class, and derives it from what holds the particle:
+  //   clump index ≥ 0                                  → clumped,
+  //   else at least one bonded entry in the pair list  → flocculated,
+  //   else                                             → dispersed.
+  // The operations that change the topology keep it current: set_clump, set_pair_state, list
+  // rebuilds and renumberings, restore. A bond that ends (its strength, a deletion, a merge)
+  // therefore changes the class at once and once; nothing else writes it
+  // (docs/BONDS_CLUMPS.md §7.2).
+  ParticleClass class_of_id(std::uint32_t id) const {
+    return static_cast<ParticleClass>(p_.class_id[index_of(id)]);
+  }
+  std::int32_t clump_of_id(std::uint32_t id) const { return p_.clump[index_of(id)]; }
+
+  // ---- the coupling layer's operations: persistent ids ----
+  // Particles are renumbered at rebuilds, so the coupling names them by persistent id
+  // (Particles::id); bonds (BondNetwork) and merges (ClumpSystem) take ids too.
   std::uint32_t index_of(std::uint32_t id) const { return index_of_id_.at(id); }
-  void set_class(std::size_t index, ParticleClass c);
-  // Puts a particle into clump `clump` (−1 = free). Pairs inside one clump are dropped from the
-  // lists at the next rebuild (requested here); members are moved by an extension.
+  // State of the listed pair of particles id_i, id_j (any order); dispersed when not listed.
+  PairState pair_state_of_ids(std::uint32_t id_i, std::uint32_t id_j) const {
+    return pair_state(index_of(id_i), index_of(id_j));
+  }
+
+  // ---- the operations of extensions (bonds, clumps): current indices, between renumberings ----
+  // Puts a particle into clump `clump` (−1 = free) and derives its class. Pairs inside one
+  // clump are dropped from the lists at the next rebuild (requested here); members are moved by
+  // an extension.
   void set_clump(std::size_t index, std::int32_t clump);
   // State of the listed pair (i, j) (any order); dispersed when the pair is not listed.
   PairState pair_state(std::size_t i, std::size_t j) const;
   std::int32_t pair_law_slot(std::size_t i, std::size_t j) const;
-  // Sets the state (and law slot) of the listed pair; false when (i, j) is not in the list
-  // (then they are not within reach and cannot be bonded).
+  // Sets the state (and law slot) of the listed pair and derives the two particles' classes;
+  // false when (i, j) is not in the list (then they are not within reach and cannot be bonded).
   bool set_pair_state(std::size_t i, std::size_t j, PairState state, std::int32_t law_slot = -1);
   // Touching pairs now, plus pairs in a non-dispersed state (a bond holds across a gap).
   std::vector<ContactInfo> contacts() const;
@@ -242,6 +264,10 @@ class World {
   template <ReduceSweep sweep>
   void reduce_sweep();
   void check_finite() const;
+  // the class of particle i from its clump and its bonded pair entries (class_of_id's rule)
+  void derive_class(std::size_t i);
+  // every particle's bonded-entry count from the pair list, then every class
+  void derive_classes();
   void first_half_and_drift();
   void middle_of_step();
 
@@ -261,6 +287,8 @@ class World {
   std::vector<LostPair> lost_;
   std::vector<Vec3> x_at_build_;
   std::vector<std::uint32_t> index_of_id_;
+  std::vector<std::uint32_t> bonded_entries_;  // per particle: its pair entries in state bonded
+  std::size_t bonded_total_ = 0;               // Σ bonded_entries_ (0: nothing to recount)
   std::vector<std::uint32_t> pass_begin_;  // particle ranges, one per thread (all sweeps)
   std::int64_t range_begin(int r) const { return pass_begin_[static_cast<std::size_t>(r)]; }
   // ghost_[b]: the particles outside range b whose loads range b's contact pass writes (its

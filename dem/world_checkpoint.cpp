@@ -248,6 +248,7 @@ void World::restore(const WorldCheckpoint& c) {
   }
   // between steps the thread buffers' particle entries are zero (the reduction clears them; the
   // ghost tails are cleared by the pass that fills them) and no fault is pending
+  derive_classes();  // the class follows the restored topology (World is its one writer)
   for (auto& b : buffers_.force) std::fill(b.begin(), b.end(), Vec3::Zero());
   for (auto& b : buffers_.torque) std::fill(b.begin(), b.end(), Vec3::Zero());
   for (auto& ts : thread_) {

@@ -131,6 +131,7 @@ void World::rebuild_lists(bool allow_reorder) {
     s.angle_at_build = s.angle;
   }
   partition_ranges();
+  derive_classes();  // bonded entries renumbered, or dropped with their pair (lost_pairs())
   rebuild_requested_ = false;
   ++rebuilds_;
 }

@@ -9,7 +9,8 @@ add_executable(test_bonds
   test_hot_path.cpp
   test_engine_bonds.cpp
   test_engine_clumps.cpp
-  test_engine_checkpoint.cpp)
+  test_engine_checkpoint.cpp
+  test_particle_class.cpp)
 target_link_libraries(test_bonds PRIVATE thixodem_io thixodem_dem
                       Catch2::Catch2WithMain thixodem_warnings)
 catch_discover_tests(test_bonds TEST_PREFIX "bonds: ")
