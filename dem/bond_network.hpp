@@ -1,33 +1,33 @@
 #pragma once
-// The parallel-bond network inside the engine (issue 4, phase 2): the bonds of the physically
-// flocculated particles (paper §2.1, Fig. 1(b)) as a StepExtension of dem/world.hpp.
+// The parallel-bond network inside the engine: the bonds of the physically flocculated
+// particles (paper §2.1, Fig. 1(b)) as the world's BondedLaw (dem/bonded_law.hpp,
+// World::set_bonded_law).
 //
 // What it owns: every intact bond (dem/parallel_bond.hpp's BondState, i and j = CURRENT particle
 // indices, remapped in on_reorder), the one BondLaw they share (Eqs 16-17 change it at every
-// macro step), the per-thread break queues and the log of every bond that ended.
+// macro step), the per-thread break queues, the log of every bond that ended and the tally of
+// the breaks by strength since the coupling last took it (take_stress_breaks).
 //
 // How it takes part in a step (dem/step_extension.hpp; docs/BONDS_CLUMPS.md §7.1 gives the order):
-//   contact pass — by default the engine evaluates the bonds INSIDE its contact pass
-//                 (dem/contact_pass.cpp, BondPassPolicy): first begin_contact_pass() does the
-//                 after-rebuild bookkeeping — bonds whose two particles are now in one clump end
-//                 as "absorbed into clump", bonds whose pair fell out of the pair list
-//                 (World::lost_pairs(); the list keeps bonded pairs at any distance, so this
-//                 no longer happens in the engine) end as "separated beyond list reach", and the
-//                 bonds are re-sorted into the list's entry order (sequential access in the
-//                 pass); then each range of the pass updates the bonds of its pairs from the
-//                 geometry it has already computed and scatters their loads with its own (one
-//                 pass over memory, no extension writing other ranges' buffers). Bonds that meet
-//                 σ ≥ σ_c or τ ≥ τ_c after their update are queued per range (no topology
-//                 change in the pass).
-//   add_forces  — nothing more when the contact pass evaluated the bonds this step; otherwise
-//                 (set_evaluated_in_contact_pass(false), or a network the engine cannot see
-//                 because it is wrapped in another extension) the same bookkeeping and the
-//                 separate BOND PASS: every intact bond, contiguous ranges per buffer.
+//   contact pass — begin_contact_pass() first does the after-rebuild bookkeeping — bonds whose
+//                 two particles are now in one clump end as "absorbed into clump", bonds whose
+//                 pair fell out of the pair list (World::lost_pairs(); the list keeps bonded
+//                 pairs at any distance, so this no longer happens in the engine) end as
+//                 "separated beyond list reach", and the bonds are re-sorted into the list's
+//                 entry order (sequential access in the pass) — then hands the engine its
+//                 range kernel with BondPassPolicy inlined: each range of the pass updates the
+//                 bonds of its pairs from the geometry it has already computed and scatters
+//                 their loads with its own (one pass over memory, no range writing another
+//                 range's buffer). Bonds that meet σ ≥ σ_c or τ ≥ τ_c after their update are
+//                 queued per range (no topology change in the pass).
 //   end_of_step — the queued breaks, merged and sorted by slot (independent of the thread
 //                 count), are applied: log entry, pair back to PairState::dispersed (it keeps
 //                 colliding through the viscous damping contact), bond removed from storage.
 // The contact pass gives a bonded pair the viscous contact while it touches (PFC 2004: the bond
 // acts in parallel with the contact springs), so the bond law only adds the bond's own loads.
+//
+// Particle classes are the world's: it derives them from the marked pairs (World::class_of_id:
+// a bonded entry makes a free particle flocculated), so the network never writes a class.
 //
 // Time step: creating bonds and changing their stiffness re-check the world's critical step
 // (World::recheck_time_step): an automatic Δt follows it, a fixed Δt now above it is refused
@@ -42,6 +42,7 @@
 #include <string_view>
 #include <vector>
 
+#include "dem/bonded_law.hpp"
 #include "dem/pair_laws.hpp"
 #include "dem/parallel_bond.hpp"
 #include "dem/step_extension.hpp"
@@ -83,6 +84,22 @@ struct BondEndRecord {
   Vec3 point = Vec3::Zero();  // contact point (middle of the gap), m
 
   bool operator==(const BondEndRecord&) const = default;
+};
+
+// Causes that are the bond's strength (σ ≥ σ_c, τ ≥ τ_c), not a topology operation.
+constexpr bool is_stress_break(BondEnd cause) noexcept {
+  return cause == BondEnd::tensile || cause == BondEnd::shear || cause == BondEnd::tensile_and_shear;
+}
+
+// The breaks by strength since the tally was last taken, for the coupling's macro step: how
+// many bonds the DEM broke (σ ≥ σ_c or τ ≥ τ_c) and which particles those breaks left holding
+// no bond (free particles: now dispersed), by persistent id, ascending, each once. Deletions,
+// absorptions into a clump and separations are not in it (the coupling's own operations, or
+// topology). docs/BONDS_CLUMPS.md §7.5 says how the coupling uses it: the classes it plans from
+// are the world's current ones, which already show these dispersals.
+struct StressBreaks {
+  std::size_t bonds = 0;
+  std::vector<std::uint32_t> dispersed_ids;
 };
 
 enum class BondRefusal : std::uint8_t {
@@ -132,9 +149,9 @@ THIXODEM_BOND_INLINE bool bond_meets_strength(const BondState& b, const BondLaw&
   return tensile || shear;
 }
 
-// The bond law as the contact pass's BondedLaw policy (dem/pair_laws.hpp): the engine evaluates
-// each bond inside its own pair loop, where the geometry, the kinematics and the force scatter
-// are already computed (docs/BONDS_CLUMPS.md §7.12). Obtained from
+// The bond law as the contact pass's bonded-pair policy (dem/pair_laws.hpp): the engine
+// evaluates each bond inside its own pair loop, where the geometry, the kinematics and the
+// force scatter are already computed (docs/BONDS_CLUMPS.md §7.3). Set up by
 // BondNetwork::begin_contact_pass() each step. The pass's pair (its owner first) may be the
 // bond's pair in the other orientation: the kinematics are then mirrored into the bond's frame
 // and the loads mirrored back.
@@ -163,20 +180,21 @@ struct BondPassPolicy {
   }
 };
 
-class BondNetwork final : public StepExtension {
+class BondNetwork final : public BondedLaw {
  public:
   // Throws std::invalid_argument for a bad law (check_bond_law).
   explicit BondNetwork(const BondLaw& law);
 
   // ---- operations of the coupling layer (between steps, after World::initialize) ----
   // Bonds the given pairs, stress-free at their current configuration (a pair with a small gap
-  // is allowed while it is listed: the bond then sits at the middle of the gap). Each bonded
-  // particle that is not clumped gets ParticleClass::flocculated. Refused pairs are returned
+  // is allowed while it is listed: the bond then sits at the middle of the gap); the world then
+  // counts each bonded particle that is not clumped as flocculated. Refused pairs are returned
   // with the reason; the others are bonded in the order given.
   BondCreation create_bonds(World& world, std::span<const IdPair> pairs);
   // Then World::recheck_time_step(): an automatic Δt follows the new critical step; if the
-  // world's fixed Δt is above it, the bonds just created are removed again (no log entry,
-  // classes restored) and the SetupError is rethrown — nothing changed.
+  // world's fixed Δt is above it, the bonds just created are removed again (no log entry; the
+  // pairs unmarked, so the classes are as before) and the SetupError is rethrown — nothing
+  // changed.
   // Removes the bonds of the given pairs (logged with cause `deleted`).
   BondDeletion delete_bonds(World& world, std::span<const IdPair> pairs);
   // Eqs 16-17: new k_n, k_s (N/m) for every bond; stored loads kept unless asked
@@ -193,6 +211,10 @@ class BondNetwork final : public StepExtension {
   std::span<const BondState> bonds() const { return bonds_; }  // i, j = current indices
   std::size_t size() const { return bonds_.size(); }
   const std::vector<BondEndRecord>& break_log() const { return log_; }
+  // The breaks by strength since the last take_stress_breaks() (or restore); take returns the
+  // tally and starts a new one. Not in the checkpoint: the coupling takes it every macro step.
+  const StressBreaks& stress_breaks() const { return stress_breaks_; }
+  StressBreaks take_stress_breaks();
   // Index of the bond between two particles (persistent ids), or −1.
   std::int64_t find(const World& world, std::uint32_t id_i, std::uint32_t id_j) const;
   // Intact bonds of the particle at current index `index`.
@@ -210,29 +232,20 @@ class BondNetwork final : public StepExtension {
   double critical_time_step_with(const World& world, double k_n, double k_s) const;
   double time_step_ratio(const World& world) const;  // dt / critical_time_step
 
-  // ---- evaluation inside the engine's contact pass (the default; see BondPassPolicy) ----
-  // Called by the contact pass (dem/contact_pass.cpp) before it runs: the after-rebuild
-  // bookkeeping, then the policy for this pass (`buffers` = the pass's force buffers); marks
-  // the bonds as evaluated for this step (add_forces then does nothing). Valid until the next
-  // topology change (create/delete/restore, end_of_step).
-  BondPassPolicy begin_contact_pass(World& world, int buffers);
-  // false: the separate bond pass in add_forces (kept for comparison, and used automatically
-  // when the engine's contact pass did not evaluate the bonds in a step).
-  void set_evaluated_in_contact_pass(bool on) { evaluated_in_contact_pass_ = on; }
-  bool evaluated_in_contact_pass() const { return evaluated_in_contact_pass_; }
+  // ---- BondedLaw: evaluation inside the engine's contact pass ----
+  // The after-rebuild bookkeeping, then the pass's kernel with BondPassPolicy (`buffers` = the
+  // pass's force buffers, one break queue each); no kernel when there is no bond.
+  BondedPass begin_contact_pass(World& world, int buffers) override;
 
   // ---- checkpoint ----
   BondNetworkCheckpoint checkpoint(const World& world) const;
   // Replaces the whole state (the world must hold the same particles, e.g. restored from its
-  // own checkpoint); re-marks the bonded pairs in the pair list and the flocculated classes.
+  // own checkpoint); re-marks the bonded pairs in the pair list (the world derives the classes).
   // Throws std::invalid_argument when a bond's pair is unknown or not listed.
   void restore(World& world, const BondNetworkCheckpoint& c);
 
   // ---- StepExtension ----
   void on_reorder(std::span<const std::uint32_t> old_index) override;
-  void add_forces(World& world, ForceBuffers& buffers) override;
-  // false when the contact pass evaluated the bonds (only the separate pass writes buffers)
-  bool wrote_force_buffers() const override { return wrote_force_buffers_; }
   void end_of_step(World& world) override;
 
  private:
@@ -240,24 +253,20 @@ class BondNetwork final : public StepExtension {
   void bookkeeping(World& world);  // after_rebuild once per rebuild
   void after_rebuild(World& world);
   void resort(World& world);
-  void separate_bond_pass(const World& world, ForceBuffers& buffers, double dt);
   void recheck_or_undo_creation(World& world, std::size_t first_new);
   // Ends the bonds at the given slots (sorted ascending, unique): log, pair state, storage.
   void end_bonds(World& world, std::span<const std::uint32_t> slots, std::span<const BondEnd> causes);
-  void release_particle(World& world, std::uint32_t index);
 
   BondLaw law_;
   std::vector<BondState> bonds_;
   std::vector<std::uint32_t> bond_count_;                 // per current particle index
   std::vector<std::vector<std::uint32_t>> queue_;         // per force buffer: slots to break
   std::vector<BondEndRecord> log_;
+  StressBreaks stress_breaks_;
   std::vector<std::uint32_t> scratch_slots_;
   std::vector<BondEnd> scratch_causes_;
-  std::uint64_t last_step_ = 0;     // World::step_count() of the last bond pass
+  BondPassPolicy policy_;           // the contact pass's view of this step (begin_contact_pass)
   std::uint64_t seen_rebuild_ = 0;  // World::rebuild_count() already handled
-  bool evaluated_in_contact_pass_ = true;
-  bool evaluated_this_step_ = false;  // begin_contact_pass ran since the last add_forces
-  bool wrote_force_buffers_ = true;   // the last add_forces ran the separate bond pass
 };
 
 // For `thixodem bench dem --bonded` and tests: bonds every pair that touches now (overlap > 0,
