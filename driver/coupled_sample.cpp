@@ -36,11 +36,6 @@ std::vector<dem::Vec3> momenta_by_id(const dem::World& w) {
   return m;
 }
 
-bool is_stress_break(dem::BondEnd cause) {
-  return cause == dem::BondEnd::tensile || cause == dem::BondEnd::shear ||
-         cause == dem::BondEnd::tensile_and_shear;
-}
-
 }  // namespace
 
 CoupledSample::CoupledSample(dem::World& world, dem::BondNetwork& bonds, dem::ClumpSystem& clumps,
@@ -50,7 +45,6 @@ CoupledSample::CoupledSample(dem::World& world, dem::BondNetwork& bonds, dem::Cl
     : world_(world), bonds_(bonds), clumps_(clumps), params_(params), options_(options),
       integrator_(kinetics::derive_rates(params), options.ode) {
   state_.population = start;
-  state_.break_log_seen = bonds_.break_log().size();
   const auto& p = world_.particles();
   const std::size_t n = p.size();
   radius_.resize(n);
@@ -129,9 +123,11 @@ void CoupledSample::apply_topology(MacroRecord& r) {
   const std::size_t n = p.size();
   // bonds the DEM broke by stress since the last reclassification (counted once: the plan
   // starts from the classes they left)
-  const auto& log = bonds_.break_log();
-  for (std::size_t k = state_.break_log_seen; k < log.size(); ++k)
-    if (is_stress_break(log[k].cause)) ++r.bonds_broken_by_stress;
+  {
+    const dem::StressBreaks b = bonds_.take_stress_breaks();
+    r.bonds_broken_by_stress = b.bonds;
+    r.dispersed_by_stress = b.dispersed_ids.size();
+  }
 
   // the view: particles by persistent id, touching and bonded pairs
   coupling::TopologyView view;
@@ -142,10 +138,18 @@ void CoupledSample::apply_topology(MacroRecord& r) {
     view.id[p.id[i]] = p.id[i];
     view.clump[p.id[i]] = p.clump[i];
   }
-  for (const dem::ContactInfo& c : world_.contacts()) {
-    if (c.state == dem::PairState::same_clump) continue;
-    view.pairs.push_back({c.id_i, c.id_j, c.state == dem::PairState::bonded, c.overlap >= 0.0});
-  }
+  // the listed pairs that hold a bond, or whose surfaces are within the bonding gap
+  const dem::PairList& l = world_.pair_list();
+  const double f = options_.bond_gap_factor;
+  for (std::size_t i = 0; i + 1 < l.offset.size(); ++i)
+    for (std::uint32_t e = l.offset[i]; e < l.offset[i + 1]; ++e) {
+      if (l.state[e] == dem::PairState::same_clump) continue;
+      const std::uint32_t j = l.j[e];
+      const double gap = (p.x[j] - p.x[i]).norm() - p.radius[i] - p.radius[j];
+      const bool near = gap <= f * std::min(p.radius[i], p.radius[j]);
+      const bool bonded = l.state[e] == dem::PairState::bonded;
+      if (near || bonded) view.pairs.push_back({p.id[i], p.id[j], bonded, near});
+    }
   const coupling::DemTargets targets = coupling::dem_targets(params_, state_.population, n);
   const coupling::TopologyPlan plan =
       coupling::plan_topology(view, targets.counts, options_.seed ^ 0x7468697865ULL);
@@ -182,7 +186,6 @@ void CoupledSample::apply_topology(MacroRecord& r) {
       << " kg m/s; largest change at particle id " << worst << " (" << worst_change << " kg m/s)";
     throw ConservationError(m.str());
   }
-  state_.break_log_seen = bonds_.break_log().size();
   ++state_.macro_steps;
 
   r.target_clumped = targets.counts.clumped;

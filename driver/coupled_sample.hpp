@@ -52,6 +52,7 @@ struct MacroRecord {
   // topology
   std::size_t bonds = 0, clumps = 0;
   std::size_t bonds_made = 0, bonds_deleted = 0, bonds_broken_by_stress = 0;
+  std::size_t dispersed_by_stress = 0;  // particles the stress breaks left holding no bond
   std::size_t bonds_refused = 0, clump_merges = 0;
   // Eqs 16–17 and the time step
   double k_nt_N_per_m = 0.0, k_st_N_per_m = 0.0;
@@ -62,6 +63,12 @@ struct CoupledSampleOptions {
   kinetics::PopulationOptions ode;
   coupling::StrainRateOptions strain;
   std::uint64_t seed = 1;
+  // Pairs whose surfaces are at most this fraction of the smaller radius apart count as in
+  // contact for bonding and clumping (coupling/topology_planner.hpp rule 0): a DEM particle
+  // stands for many cement grains, whose flocs bridge a gap that is small against its radius;
+  // without it, the rattlers of a settled packing (resting on neighbours without touching
+  // them at this instant) could never be flocculated.
+  double bond_gap_factor = 0.25;
   // When set, the kinetics take this shear rate instead of the DEM's (the loop's test against
   // `thixodem kinetics`: the same integration, bit for bit).
   std::optional<double> fixed_shear_rate_per_s;
@@ -71,7 +78,6 @@ struct CoupledSampleOptions {
 struct CoupledSampleState {
   kinetics::PopulationState population;
   std::uint64_t macro_steps = 0;
-  std::size_t break_log_seen = 0;  // entries of the bond network's log already counted
 };
 
 class CoupledSample {

@@ -21,7 +21,7 @@ std::vector<std::string> viscometer_row_columns() {
           "strain_not_fitted", "x_h", "x_d", "x_f", "kinetics_negative_clamps",
           "target_clumped", "target_flocculated", "target_dispersed", "clumped", "flocculated",
           "dispersed", "clumped_excess", "unmet_flocculated", "bonds", "clumps", "bonds_made",
-          "bonds_deleted", "bonds_broken_by_stress", "bonds_refused", "clump_merges",
+          "bonds_deleted", "bonds_broken_by_stress", "dispersed_by_stress", "bonds_refused", "clump_merges",
           "k_nt_N_per_m", "k_st_N_per_m", "dt_s", "dt_ratio"};
 }
 
@@ -35,7 +35,7 @@ std::vector<double> viscometer_row_values(const ViscometerRow& r) {
           m.x_h, m.x_d, m.x_f, d(m.kinetics_negative_clamps), d(m.target_clumped),
           d(m.target_flocculated), d(m.target_dispersed), d(m.clumped), d(m.flocculated),
           d(m.dispersed), d(m.clumped_excess), d(m.unmet_flocculated), d(m.bonds), d(m.clumps),
-          d(m.bonds_made), d(m.bonds_deleted), d(m.bonds_broken_by_stress), d(m.bonds_refused),
+          d(m.bonds_made), d(m.bonds_deleted), d(m.bonds_broken_by_stress), d(m.dispersed_by_stress), d(m.bonds_refused),
           d(m.clump_merges), m.k_nt_N_per_m, m.k_st_N_per_m, m.dt_s, m.dt_ratio};
 }
 

@@ -3,12 +3,15 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <functional>
 #include <string>
 
 #include "dem/errors.hpp"
 #include "dem/packing.hpp"
 #include "dem/walls.hpp"
 #include "io/input_error.hpp"
+#include "kinetics/bond_stiffness.hpp"
+#include "kinetics/rates.hpp"
 
 namespace thixodem::driver {
 namespace {
@@ -105,6 +108,47 @@ std::unique_ptr<dem::World> build_viscometer_world(const io::CoupledScene& s, Vi
   rotor.motion.axis = dem::Vec3::UnitZ();
   world->add_wall_set(std::move(rotor));
   return world;
+}
+
+dem::BondLaw bond_law_for(const io::CoupledScene& s, double x_f) {
+  const kinetics::BondStiffness k = kinetics::bond_stiffness_eq16_17(s.kinetics, x_f);
+  dem::BondLaw law;
+  law.k_n = k.k_nt_N_per_m;
+  law.k_s = k.k_st_N_per_m;
+  law.sigma_c = s.bonds.sigma_c_Pa;
+  law.tau_c = s.bonds.tau_c_Pa;
+  law.radius_coefficient = s.bonds.radius_factor;
+  return law;
+}
+
+kinetics::PopulationOptions population_options_for(const io::CoupledScene& s) {
+  kinetics::PopulationOptions o;
+  o.reflocculate = s.shear_model == io::ShearModel::refloc;
+  return o;
+}
+
+std::unique_ptr<ViscometerAssembly> assemble_viscometer(
+    const io::CoupledScene& s, const std::function<SettleResult(dem::World&)>& settle_or_restore,
+    const CoupledSampleOptions& options) {
+  auto a = std::make_unique<ViscometerAssembly>();
+  a->world = build_viscometer_world(s, a->geometry);
+  try {
+    a->world->initialize();
+  } catch (const dem::SetupError& e) {
+    throw io::InputError(s.source_name, std::nullopt, "sample",
+                         std::string("the sample cannot be set up: ") + e.what());
+  }
+  a->rotor_set = *a->world->find_wall_set(rotor_wall);
+  a->settling = settle_or_restore(*a->world);
+  a->bed_surface_m = bed_surface(*a->world);
+  a->bonds = std::make_unique<dem::BondNetwork>(bond_law_for(s, 0.0));
+  a->clumps = std::make_unique<dem::ClumpSystem>();
+  a->world->set_bonded_law(a->bonds.get());
+  a->world->add_extension(a->clumps.get());
+  const kinetics::Rates rates = kinetics::derive_rates(s.kinetics);
+  a->sample = std::make_unique<CoupledSample>(*a->world, *a->bonds, *a->clumps, s.kinetics, options,
+                                              kinetics::initial_population_state(rates, 0.0));
+  return a;
 }
 
 double bed_surface(const dem::World& world) {

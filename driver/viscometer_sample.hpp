@@ -16,9 +16,14 @@
 // and every static force stays as it is while inertia grows S-fold; the critical time step
 // grows by √S. Quasi-static flows tolerate it (the inertial number grows by √S); what it costs
 // in torque is measured (bench/RESULTS.md), not assumed.
+#include <functional>
 #include <memory>
 
+#include "dem/bond_network.hpp"
+#include "dem/clump_system.hpp"
 #include "dem/world.hpp"
+#include "driver/coupled_sample.hpp"
+#include "driver/settle.hpp"
 #include "io/scene_coupled.hpp"
 
 namespace thixodem::driver {
@@ -51,6 +56,34 @@ ViscometerGeometry viscometer_geometry(const io::CoupledScene& scene);
 // [rotor]) when the fill does not fit.
 std::unique_ptr<dem::World> build_viscometer_world(const io::CoupledScene& scene,
                                                    ViscometerGeometry& geometry);
+
+// The parallel-bond law of the scene at flocculated fraction x_f (Eqs 16–17 for the
+// stiffnesses, Table 4 strengths and radius coefficient from [bonds]).
+dem::BondLaw bond_law_for(const io::CoupledScene& scene, double x_f);
+// The kinetics' options of the scene (the shear reading: re-flocculation on for "refloc").
+kinetics::PopulationOptions population_options_for(const io::CoupledScene& scene);
+
+// The sample of a viscometer run, assembled: the world (initialised, settled), the bond network
+// registered as its bonded law, the clump system as an extension, and the coupled sample over
+// them with the population in its mixing state. The members are owned here and refer to each
+// other, so the assembly does not move.
+struct ViscometerAssembly {
+  std::unique_ptr<dem::World> world;
+  ViscometerGeometry geometry;
+  std::unique_ptr<dem::BondNetwork> bonds;
+  std::unique_ptr<dem::ClumpSystem> clumps;
+  std::unique_ptr<CoupledSample> sample;
+  std::size_t rotor_set = 0;
+  SettleResult settling;
+  double bed_surface_m = 0.0;
+};
+// Builds and initialises the world, then `settle_or_restore(world)` brings it to its settled
+// state (settling it, or restoring it from a cache), then the bonds, clumps and the coupled
+// sample are attached.
+std::unique_ptr<ViscometerAssembly> assemble_viscometer(
+    const io::CoupledScene& scene,
+    const std::function<SettleResult(dem::World&)>& settle_or_restore,
+    const CoupledSampleOptions& options);
 
 // Height of the bed surface: the mean top (z + r) of the highest 5 % of the particles, m.
 double bed_surface(const dem::World& world);

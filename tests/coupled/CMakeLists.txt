@@ -1,3 +1,3 @@
-add_executable(test_coupled test_viscometer_analysis.cpp)
+add_executable(test_coupled test_viscometer_analysis.cpp test_coupled_sample.cpp)
 target_link_libraries(test_coupled PRIVATE thixodem_driver Catch2::Catch2WithMain thixodem_warnings)
 catch_discover_tests(test_coupled TEST_PREFIX "coupled: ")
