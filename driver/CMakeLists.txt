@@ -6,6 +6,7 @@ add_library(thixodem_driver
   coupled_sample.cpp
   viscometer_run.cpp
   settle.cpp
+  viscometer_report.cpp
 )
 target_include_directories(thixodem_driver PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(thixodem_driver PUBLIC thixodem_coupling thixodem_io PRIVATE thixodem_warnings)

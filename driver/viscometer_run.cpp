@@ -48,11 +48,16 @@ ViscometerRun::ViscometerRun(const io::CoupledScene& scene, CoupledSample& sampl
   steady_.rel_tol = scene.protocol.steady.rel_tol;
   steady_.max_window_s = scene.protocol.steady.max_window_s;
   if (scene.rest_min.empty()) throw std::invalid_argument("a viscometer run needs at least one test time");
+  const double test_min = static_cast<double>(levels_.size()) * scene.protocol.level_duration_s / 60.0;
+  for (std::size_t k = 1; k < scene.rest_min.size(); ++k)
+    if (scene.rest_min[k] < scene.rest_min[k - 1] + test_min - 1e-9)
+      throw std::invalid_argument("test " + std::to_string(k + 1) + " at " +
+                                  std::to_string(scene.rest_min[k]) + " min would start before test " +
+                                  std::to_string(k) + " ends (" + std::to_string(test_min) + " min per test)");
 }
 
 double ViscometerRun::test_start_min(int k) const {
-  const double test_min = static_cast<double>(levels_.size()) * scene_.protocol.level_duration_s / 60.0;
-  return scene_.rest_min.at(static_cast<std::size_t>(k)) + test_min * k;
+  return scene_.rest_min.at(static_cast<std::size_t>(k));
 }
 
 double ViscometerRun::omega_of(int level) const {

@@ -1,7 +1,7 @@
 #pragma once
 // The B-type viscometer test as a sequence of work units (paper §3.1, §3.3; docs/COUPLING.md):
 //
-//   for each test k (rest_min[k] of accumulated rest before it):
+//   for each test k, starting rest_min[k] after mixing (the paper's rest time t0, §3.1):
 //     rest (kinetics only) up to the test's start, reclassification
 //     for each speed level l of the protocol (0.5 … 10 … 0.5 rpm):
 //       the rotor at the level's speed; macro steps (DEM + shear rate + kinetics + topology)
@@ -65,7 +65,8 @@ struct ViscometerProgress {
 class ViscometerRun {
  public:
   // `sample` holds the settled, initialised world with the bonds and clumps registered.
-  // `rotor_set`: the rotor's wall set in the world.
+  // `rotor_set`: the rotor's wall set in the world. std::invalid_argument when a test would
+  // start before the one before it ends (the scene reader checks it with file/line/key).
   ViscometerRun(const io::CoupledScene& scene, CoupledSample& sample, std::size_t rotor_set);
 
   bool finished() const { return p_.finished; }
@@ -77,7 +78,7 @@ class ViscometerRun {
   std::uint64_t macro_steps_now() const;
   std::uint64_t sample_every_steps() const;
   const std::vector<SpeedLevel>& protocol() const { return levels_; }
-  // Physical start of test k (min after mixing): accumulated rest + earlier tests.
+  // Start of test k, min after mixing (= rest_min[k]).
   double test_start_min(int k) const;
 
  private:

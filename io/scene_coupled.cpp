@@ -225,6 +225,7 @@ CoupledScene parse_coupled_scene(const std::string& text, const std::string& sou
         "snapshot_every_levels", 1, NumberRange::closed(1, 1000).described_as("an integer in [1, 1000]")));
     t->finish();
   }
+  if (const std::string why = rest_times_problem(s); !why.empty()) root.fail("rest_min", why);
   root.finish();
   return s;
 }
@@ -232,6 +233,22 @@ CoupledScene parse_coupled_scene(const std::string& text, const std::string& sou
 CoupledScene read_coupled_scene(const std::filesystem::path& path) {
   const TomlDocument doc = TomlDocument::from_file(path);
   return parse_coupled_scene(doc.text(), doc.source_name());
+}
+
+std::string rest_times_problem(const CoupledScene& s) {
+  // one sample, one history: a test must end before the next begins
+  const std::size_t levels = 2 * s.protocol.up_rpm.size() - 1;
+  const double test_min = static_cast<double>(levels) * s.protocol.level_duration_s / 60.0;
+  for (std::size_t k = 1; k < s.rest_min.size(); ++k)
+    if (s.rest_min[k] < s.rest_min[k - 1] + test_min - 1e-9) {
+      char b[320];
+      std::snprintf(b, sizeof b,
+                    "test %zu at %g min would start before test %zu ends (%g + %g min: %zu levels "
+                    "of protocol.level_duration_s); expected test times at least %g min apart",
+                    k + 1, s.rest_min[k], k, s.rest_min[k - 1], test_min, levels, test_min);
+      return b;
+    }
+  return "";
 }
 
 std::vector<double> parse_rest_min_list(const std::string& text) {

@@ -135,6 +135,10 @@ struct CoupledScene {
 CoupledScene read_coupled_scene(const std::filesystem::path& path);
 CoupledScene parse_coupled_scene(const std::string& text, const std::string& source_name);
 
+// Why the test times do not fit the protocol ("" when they do): a test must end before the
+// next one starts (one sample, one history).
+std::string rest_times_problem(const CoupledScene& scene);
+
 // "--rest-min 0,10": strictly increasing times ≥ 0 in minutes; InputError naming the option.
 std::vector<double> parse_rest_min_list(const std::string& text);
 

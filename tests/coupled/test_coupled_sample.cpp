@@ -164,7 +164,7 @@ TEST_CASE("coupled: a viscometer run of two tests ends with a loop per test") {
   REQUIRE(tests.size() == 2);
   CHECK(tests[0].rest_min == 0.0);
   CHECK(tests[1].rest_min == 10.0);
-  CHECK(tests[1].t_start_min == Approx(10.0 + 3 * 5.0 / 60.0));  // + the first test's 3 levels
+  CHECK(tests[1].t_start_min == 10.0);  // the paper's rest time: since mixing
   for (const auto& t : tests) {
     REQUIRE(t.levels.size() == 3);  // 5, 10 up; 5 down
     for (const auto& l : t.levels) {
@@ -173,5 +173,5 @@ TEST_CASE("coupled: a viscometer run of two tests ends with a loop per test") {
       CHECK(l.dem_window_s <= 0.15 + 0.021);
     }
   }
-  CHECK(f.a->sample->population().t_s == Approx(60.0 * (10.0 + 6 * 5.0 / 60.0)));
+  CHECK(f.a->sample->population().t_s == Approx(60.0 * 10.0 + 3 * 5.0));  // + 3 levels of 5 s
 }
