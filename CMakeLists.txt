@@ -61,11 +61,13 @@ add_custom_target(thixodem_version_header
 # Modules. Include root is the repository root: `#include "kinetics/rest_state.hpp"`.
 # Dependency rule (checked by tests/module_boundaries): kinetics and dem know nothing of each
 # other; coupling depends on both; io (scenario in, results out) depends on the engines' public
-# headers only; app is the command line.
+# headers only; driver owns the time loops (when to write, checkpoint, stop) over io's files;
+# app is the command line.
 add_subdirectory(kinetics)
 add_subdirectory(dem)
 add_subdirectory(coupling)
 add_subdirectory(io)
+add_subdirectory(driver)
 add_subdirectory(app)
 
 include(CTest)

@@ -6,18 +6,20 @@
 // prints the time step (dt, dt/dt_crit, what limits it), runs it with a progress line on stderr
 // (simulated time, steps/s, ETA) for runs longer than a few seconds, writes DIR/dem.h5,
 // DIR/dem.xdmf and DIR/dem_timeseries.csv (io/dem_output.hpp) and prints a summary (final
-// energies, contacts, maximum overlap, wall forces and torques). DIR/checkpoint.h5 holds the
-// whole state every checkpoint interval and at the end (io/dem_checkpoint.hpp); --restart
-// continues from one to the scene's end, rewriting the three files so that they are those of
-// the uninterrupted run (bit-identical for the same thread count with one thread or
-// --balance cost / thread_balance = "cost").
+// energies, contacts, maximum overlap, wall forces and torques). The outputs are appended as
+// the run goes and published at every checkpoint; DIR/checkpoint.h5 holds the state to continue
+// every checkpoint interval and at the end (io/dem_checkpoint.hpp); --restart continues from
+// one to the scene's end, cutting the outputs back to the checkpoint first, so that they end as
+// those of the uninterrupted run (bit-identical for the same thread count with one thread or
+// --balance cost / thread_balance = "cost"). The time loop is driver/dem_run.hpp's.
 //
 // Exit status: 0 done; 2 bad input (scene problem, including the engine's set-up refusals:
 // initial overlaps, particles outside their walls, dt above critical) before anything is
-// written, or an unusable checkpoint (damaged, another scene); 130 / 143 interrupted by
-// SIGINT / SIGTERM (a checkpoint of the state reached is written, the result files are not:
-// --restart writes them complete); 1 a NaN/Inf fault during the run (diagnostic printed; the files are written with
-// status = "faulted" and the last good snapshot) or an internal error.
+// written, or an unusable checkpoint (damaged, another scene), or DIR in use by another run;
+// 130 / 143 interrupted by SIGINT / SIGTERM (the outputs so far are published with status
+// "interrupted" and a checkpoint of the state reached is written: --restart completes them);
+// 1 a NaN/Inf fault during the run (diagnostic printed; the files are written with status =
+// "faulted" and the last good snapshot) or an internal error.
 #include <CLI/CLI.hpp>
 #include <unistd.h>
 
@@ -37,6 +39,8 @@
 #include "dem/thread_affinity.hpp"
 #include "dem/world.hpp"
 #include "dem/world_checkpoint.hpp"
+#include "driver/dem_run.hpp"
+#include "io/atomic_file.hpp"
 #include "io/dem_checkpoint.hpp"
 #include "io/dem_output.hpp"
 #include "io/input_error.hpp"
@@ -146,14 +150,15 @@ int run_dem_command(const DemArgs& a) {
   const std::uint64_t scene_steps = io::steps_for(scene, ts.dt_s);
   const std::uint64_t steps = a.steps ? static_cast<std::uint64_t>(*a.steps)
                                       : (scene_steps > start ? scene_steps - start : 0);
-  io::DemRunPlan plan;
+  driver::DemRunPlan plan;
   plan.steps = steps;
   plan.snapshot_every = io::snapshot_every_steps(scene, ts.dt_s);
   plan.record_every = io::timeseries_every_steps(scene, ts.dt_s);
+  plan.resumed = restart.has_value();
   const fs::path dir = !a.out_dir.empty()  ? fs::path(a.out_dir)
                        : restart           ? fs::path(a.restart).parent_path()
                                            : fs::path("out") / fs::path(a.scene).stem();
-  io::DemCheckpointPlan ckp;
+  driver::DemCheckpointPlan ckp;
   ckp.file = dir / "checkpoint.h5";
   ckp.every_steps = io::checkpoint_every_steps(scene, ts.dt_s, a.checkpoint_interval_s);
   const bool default_interval = !a.checkpoint_interval_s && !scene.checkpoint_interval_s;
@@ -206,23 +211,29 @@ int run_dem_command(const DemArgs& a) {
   info.scene_text = scene.text;
   info.scene_source = scene.source_name;
   info.scene_name = scene.name;
-  io::DemOutput output(dir, *world, info);
-  if (restart) {
-    io::resume_dem_output(*world, output, *restart, a.restart);  // earlier snapshots and rows
-    ckp.resumed = true;
-    ckp.history = std::move(restart->history);
-    restart.reset();
+  // the outputs: a fresh run's, or the restarted run's cut back to its checkpoint (the world
+  // restored first); DIR locked against a second run writing it (exit 2)
+  std::unique_ptr<io::DemOutput> output;
+  try {
+    if (restart) {
+      output = driver::resume_dem_run(*world, *restart, a.restart, dir, info);
+      restart.reset();
+    } else {
+      output = std::make_unique<io::DemOutput>(dir, *world, info);
+    }
+  } catch (const io::DirectoryBusy& e) {
+    throw io::InputError(dir.string(), std::nullopt, "output-dir", e.what());
   }
 
   // Progress on stderr once the run has taken a few seconds: "\r" on a terminal, one line
   // every 10 s otherwise (logs).
-  io::DemRunCallbacks cb;
+  driver::DemRunCallbacks cb;
   const bool tty = ::isatty(STDERR_FILENO) != 0;
   bool printed = false;
   double last_line = 0.0;
   if (!a.quiet) {
     cb.progress_interval_s = 1.0;
-    cb.progress = [&](const io::DemRunProgress& p) {
+    cb.progress = [&](const driver::DemRunProgress& p) {
       if (p.wall_s < 3.0 && p.steps_done < p.steps_total) return;
       if (!printed && p.steps_done == p.steps_total) return;  // short run: no progress line
       if (!tty && p.wall_s - last_line < 10.0 && p.steps_done < p.steps_total) return;
@@ -235,14 +246,14 @@ int run_dem_command(const DemArgs& a) {
       printed = true;
     };
   }
-  const io::DemCheckpointRunResult cr = io::run_dem_with_checkpoints(*world, output, plan, ckp, cb);
-  const io::DemRunResult& r = cr.run;
+  const driver::DemCheckpointRunResult cr = driver::run_dem_with_checkpoints(*world, *output, plan, ckp, cb);
+  const driver::DemRunResult& r = cr.run;
   if (printed && tty) std::fprintf(stderr, "\n");
 
   if (cr.interrupted) {
     std::fprintf(stderr,
-                 "thixodem: interrupted (signal %d) at step %llu (t = %s s): checkpoint %s written; "
-                 "continue with: thixodem dem %s --restart %s\n",
+                 "thixodem: interrupted (signal %d) at step %llu (t = %s s): the outputs so far and the "
+                 "checkpoint %s written; continue with: thixodem dem %s --restart %s\n",
                  static_cast<int>(stop_signal), static_cast<unsigned long long>(world->step_count()),
                  g(world->time_s()).c_str(), ckp.file.string().c_str(), a.scene.c_str(),
                  ckp.file.string().c_str());
@@ -254,7 +265,7 @@ int run_dem_command(const DemArgs& a) {
     std::fprintf(stderr,
                  "thixodem: %s written with status \"faulted\"; last good snapshot at step %llu\n",
                  r.files.h5.string().c_str(),
-                 static_cast<unsigned long long>(output.last_snapshot_step()));
+                 static_cast<unsigned long long>(output->last_snapshot_step()));
     if (cr.has_checkpoint)
       std::fprintf(stderr, "thixodem: last checkpoint %s at step %llu (restart with --restart)\n",
                    ckp.file.string().c_str(), static_cast<unsigned long long>(cr.last_checkpoint_step));
@@ -286,7 +297,7 @@ int run_dem_command(const DemArgs& a) {
                 g(s.torque.z()).c_str(), g(s.torque.dot(s.axis)).c_str(), s.contacts);
   }
   std::printf("wrote %s, %s, %s (%zu snapshots)\n", r.files.h5.string().c_str(),
-              r.files.xdmf.string().c_str(), r.files.csv.string().c_str(), output.snapshot_count());
+              r.files.xdmf.string().c_str(), r.files.csv.string().c_str(), output->snapshot_count());
   std::printf("checkpoint %s at step %llu (%llu written by this run)\n", ckp.file.string().c_str(),
               static_cast<unsigned long long>(cr.last_checkpoint_step),
               static_cast<unsigned long long>(cr.checkpoints_written));
@@ -320,8 +331,8 @@ void add_dem_command(CLI::App& root, int& exit_code) {
                   "[output] checkpoint_interval_s; default every 5 % of the run but at most one a minute of wall time; 0 = only at the end)");
   cmd->add_option("--restart", args->restart,
                   "continue from this checkpoint (DIR/checkpoint.h5 of a run of the same scene) to the "
-                  "scene's end; the outputs are rewritten as those of the uninterrupted run (default "
-                  "DIR: the checkpoint's directory)")
+                  "scene's end; the outputs are cut back to the checkpoint and continued, so that they end as "
+                  "those of the uninterrupted run (default DIR: the checkpoint's directory)")
       ->check(CLI::ExistingFile);
   cmd->add_flag("-q,--quiet", args->quiet, "write the files, print nothing (errors still go to stderr)");
   cmd->callback([args, &exit_code] { exit_code = run_dem_command(*args); });

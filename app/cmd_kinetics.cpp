@@ -129,6 +129,26 @@ int run_scenario(const RunArgs& args) {
   const kin::Rates rates = kin::derive_rates(sc.parameters);
   const kin::ActivationReport act = kin::activation_report(sc.parameters);
   const std::vector<double> times = io::kinetics_output_times(sc);
+
+  const std::string units = sc.parameters.units == kin::UnitReading::si ? "si" : "paper-table";
+  const std::string stem = file.stem().string().empty() ? std::string("kinetics") : file.stem().string();
+  const fs::path dir = args.out_dir.empty() ? fs::path("out") / stem : fs::path(args.out_dir);
+  io::KineticsRunInfo info;
+  info.scenario_source = sc.source_name;
+  info.scenario_text = sc.text;
+  info.units = units;
+  info.mortar_name = sc.parameters.name;
+  info.series = sc.series.value_or(0);
+  info.N_star = sc.output.N_star;
+  info.reflocculate = sc.ode.reflocculate;
+  info.hydration_draw = sc.ode.hydration_draw;
+  info.rtol = sc.ode.rtol;
+  info.atol = sc.ode.atol;
+  info.E_used_J_per_mol = act.E_used_J_per_mol;
+  info.assumptions = sc.assumptions;
+  // what could only fail when the results are written, tried before the integration
+  io::trial_kinetics_outputs(dir, sc.schedule, info);
+
   kin::PopulationIntegrator integrator(rates, population_options(sc.ode));
   const kin::PopulationResult result = integrator.run(sc.schedule, times);
 
@@ -151,23 +171,6 @@ int run_scenario(const RunArgs& args) {
     series.segment.push_back(smp.segment + 1);
   }
 
-  const std::string units = sc.parameters.units == kin::UnitReading::si ? "si" : "paper-table";
-  const std::string stem = file.stem().string().empty() ? std::string("kinetics") : file.stem().string();
-  const fs::path dir = args.out_dir.empty() ? fs::path("out") / stem : fs::path(args.out_dir);
-
-  io::KineticsRunInfo info;
-  info.scenario_source = sc.source_name;
-  info.scenario_text = sc.text;
-  info.units = units;
-  info.mortar_name = sc.parameters.name;
-  info.series = sc.series.value_or(0);
-  info.N_star = sc.output.N_star;
-  info.reflocculate = sc.ode.reflocculate;
-  info.hydration_draw = sc.ode.hydration_draw;
-  info.rtol = sc.ode.rtol;
-  info.atol = sc.ode.atol;
-  info.E_used_J_per_mol = act.E_used_J_per_mol;
-  info.assumptions = sc.assumptions;
   const auto paths = io::write_kinetics_outputs(dir, series, sc.schedule, info);
 
   if (args.quiet) return 0;

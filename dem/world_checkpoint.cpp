@@ -144,24 +144,7 @@ WorldCheckpoint World::checkpoint() const {
     WallSetCheckpoint& o = c.walls[k];
     o.name = wall_defs_[k].name;
     o.elements = wall_defs_[k].element_count();
-    o.params = s.params;
-    o.offset = s.offset;
-    o.angle = s.angle;
-    o.R = s.R;
-    o.velocity = s.velocity;
-    o.omega = s.omega;
-    o.omega_vec = s.omega_vec;
-    o.omega_override = s.omega_override;
-    o.omega_override_value = s.omega_override_value;
-    o.velocity_override = s.velocity_override;
-    o.velocity_override_value = s.velocity_override_value;
-    o.offset_at_build = s.offset_at_build;
-    o.angle_at_build = s.angle_at_build;
-    o.force = s.force;
-    o.torque = s.torque;
-    o.power = s.power;
-    o.work = s.work;
-    o.contacts = s.contacts;
+    describe_wall_set_state([&](const char*, auto member, auto engine_member) { o.*member = s.*engine_member; });
   }
   c.particle_particle = pp_;
   c.particle_wall = pw_;
@@ -199,25 +182,8 @@ void World::restore(const WorldCheckpoint& c) {
   for (std::size_t k = 0; k < wall_state_.size(); ++k) {
     const WallSetCheckpoint& o = c.walls[k];
     WallSetState& s = wall_state_[k];
-    s.params = o.params;
+    describe_wall_set_state([&](const char*, auto member, auto engine_member) { s.*engine_member = o.*member; });
     s.coeffs = viscous_coefficients(o.params);
-    s.offset = o.offset;
-    s.angle = o.angle;
-    s.R = o.R;
-    s.velocity = o.velocity;
-    s.omega = o.omega;
-    s.omega_vec = o.omega_vec;
-    s.omega_override = o.omega_override;
-    s.omega_override_value = o.omega_override_value;
-    s.velocity_override = o.velocity_override;
-    s.velocity_override_value = o.velocity_override_value;
-    s.offset_at_build = o.offset_at_build;
-    s.angle_at_build = o.angle_at_build;
-    s.force = o.force;
-    s.torque = o.torque;
-    s.power = o.power;
-    s.work = o.work;
-    s.contacts = o.contacts;
   }
   refresh_wall_geometry();  // elements, axis point, profile frame from offset and R
   dt_ = c.time_step;

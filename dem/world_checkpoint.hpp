@@ -32,9 +32,11 @@
 // them AFTER World::restore, which renumbers the particles as the checkpoint has them), scratch
 // buffers (empty between steps; the ghost tails of the force buffers are cleared by the pass
 // that fills them), timings.
-// Whoever adds a member to World that a step reads must add it here too (and to
-// io/dem_checkpoint.cpp's file layout): the restart tests compare against uninterrupted runs
-// and catch what those scenes exercise.
+// Whoever adds a member to World that a step reads must add it here too, and one line to
+// describe_world_checkpoint below (the checkpoint file's writer and reader, io/dem_checkpoint.cpp,
+// both walk that description; a wall set's state is one line in describe_wall_set_state, which
+// World::checkpoint and World::restore copy along as well): the restart tests compare against
+// uninterrupted runs and catch what those scenes exercise.
 //
 // Restore refuses (SetupError, the reason in words) a checkpoint that does not fit the world:
 // another particle count, other radii or densities of the same ids (another packing seed, another
@@ -50,6 +52,7 @@
 #include "dem/pair_list.hpp"
 #include "dem/particles.hpp"
 #include "dem/vec3.hpp"
+#include "dem/wall_state.hpp"
 #include "dem/world.hpp"
 
 namespace thixodem::dem {
@@ -105,5 +108,117 @@ struct WorldCheckpoint {
 // The first reason why `c` cannot be restored into `world` ("" = it can): the checks of
 // World::restore, for callers that want to report without throwing.
 std::string checkpoint_mismatch(const World& world, const WorldCheckpoint& c);
+
+// ---- the fields, described once ------------------------------------------------------------
+// A checkpoint written to a file and read back goes through the same list of fields, so the
+// writer and the reader cannot drift apart, and adding a field is one line. A field is given to
+// the visitor `f` as f.field(name, value) or f.field(name, value, rows); the name is the one in
+// the file (unit suffix included), `value` a reference into the checkpoint (const when writing).
+// The visitor decides the storage from the type: numbers, flags and short texts as attributes;
+// Vec3, Matrix3d and ContactParams as small datasets; std::vector<T> (T = double, Vec3, an
+// integer or an enum over one) as a dataset of one row per element. `rows` says which count an
+// array's length must equal (the reader checks it; the first array of a kind sets the count).
+// f.group(name, body) puts the fields that `body` gives into a sub-group; f.each(name,
+// vector, body) one numbered sub-group per element (000000, 000001, ...).
+enum class CheckpointRows : std::uint8_t {
+  any,                 // no constraint
+  particles,           // N, the particle count
+  particles_plus_one,  // N + 1 (CSR offsets)
+  pairs,               // the pair list's entry count
+  wall_contacts,       // the wall list's entry count
+};
+
+// The state of one wall set that the step reads, each field once: its name in the file, where
+// it lives in WallSetCheckpoint and where in the engine's WallSetState. World::checkpoint and
+// World::restore copy along this list; the file writer and reader walk it. `f` is called as
+// f(name, &WallSetCheckpoint::member, &WallSetState::member).
+template <class F>
+void describe_wall_set_state(F&& f) {
+  f("law", &WallSetCheckpoint::params, &WallSetState::params);
+  f("offset_m", &WallSetCheckpoint::offset, &WallSetState::offset);
+  f("angle_rad", &WallSetCheckpoint::angle, &WallSetState::angle);
+  f("R", &WallSetCheckpoint::R, &WallSetState::R);
+  f("velocity_m_s", &WallSetCheckpoint::velocity, &WallSetState::velocity);
+  f("omega_rad_s", &WallSetCheckpoint::omega, &WallSetState::omega);
+  f("omega_vec_rad_s", &WallSetCheckpoint::omega_vec, &WallSetState::omega_vec);
+  f("omega_override", &WallSetCheckpoint::omega_override, &WallSetState::omega_override);
+  f("omega_override_value", &WallSetCheckpoint::omega_override_value, &WallSetState::omega_override_value);
+  f("velocity_override", &WallSetCheckpoint::velocity_override, &WallSetState::velocity_override);
+  f("velocity_override_value", &WallSetCheckpoint::velocity_override_value,
+    &WallSetState::velocity_override_value);
+  f("offset_at_build_m", &WallSetCheckpoint::offset_at_build, &WallSetState::offset_at_build);
+  f("angle_at_build_rad", &WallSetCheckpoint::angle_at_build, &WallSetState::angle_at_build);
+  f("force_N", &WallSetCheckpoint::force, &WallSetState::force);
+  f("torque_Nm", &WallSetCheckpoint::torque, &WallSetState::torque);
+  f("power_W", &WallSetCheckpoint::power, &WallSetState::power);
+  f("work_J", &WallSetCheckpoint::work, &WallSetState::work);
+  f("contacts", &WallSetCheckpoint::contacts, &WallSetState::contacts);
+}
+
+// Every field of a WorldCheckpoint (C = WorldCheckpoint, or const WorldCheckpoint to write).
+template <class C, class F>
+void describe_world_checkpoint(C& c, F& f) {
+  using R = CheckpointRows;
+  f.field("step", c.step);
+  f.field("t_s", c.t_s);
+  f.field("last_reorder_step", c.last_reorder_step);
+  f.field("rebuilds", c.rebuilds);
+  f.field("reorders", c.reorders);
+  f.field("rebuild_requested", c.rebuild_requested);
+  f.field("threads", c.threads);
+  f.field("skin_m", c.skin_m);
+  f.field("grid_cell_m", c.grid_cell_m);
+  f.field("grid_lo_m", c.grid_lo);
+  f.field("grid_hi_m", c.grid_hi);
+  f.field("dt_s", c.time_step.dt_s);
+  f.field("dt_crit_s", c.time_step.dt_crit_s);
+  f.field("dt_ratio", c.time_step.ratio);
+  f.field("dt_automatic", c.time_step.automatic);
+  f.field("dt_limited_by", c.time_step.limited_by);
+  f.field("particle_particle_law", c.particle_particle);
+  f.field("particle_wall_law", c.particle_wall);
+  f.field("pass_begin", c.pass_begin);
+  f.group("particles", [&] {
+    f.field("x_m", c.particles.x, R::particles);
+    f.field("v_m_s", c.particles.v, R::particles);
+    f.field("omega_rad_s", c.particles.omega, R::particles);
+    f.field("force_N", c.particles.force, R::particles);
+    f.field("torque_Nm", c.particles.torque, R::particles);
+    f.field("radius_m", c.particles.radius, R::particles);
+    f.field("density_kg_m3", c.particles.density, R::particles);
+    f.field("mass_kg", c.particles.mass, R::particles);
+    f.field("inv_mass_per_kg", c.particles.inv_mass, R::particles);
+    f.field("inv_inertia_per_kg_m2", c.particles.inv_inertia, R::particles);
+    f.field("id", c.particles.id, R::particles);
+    f.field("class_id", c.particles.class_id, R::particles);
+    f.field("clump", c.particles.clump, R::particles);
+    f.field("x_at_build_m", c.x_at_build, R::particles);
+    f.field("index_of_id", c.index_of_id, R::particles);
+  });
+  f.group("pairs", [&] {
+    f.field("offset", c.pairs.offset, R::particles_plus_one);
+    f.field("j", c.pairs.j, R::pairs);
+    f.field("state", c.pairs.state, R::pairs);
+    f.field("touching", c.pairs.touching, R::pairs);
+    f.field("xi_m", c.pairs.xi, R::pairs);
+    f.field("law_slot", c.pairs.law_slot, R::pairs);
+    f.field("sqrt_m_eff", c.pairs.sqrt_m_eff, R::pairs);
+    f.field("max_per_particle", c.pairs.max_per_particle);
+    f.field("special", c.pairs.special);
+  });
+  f.group("wall_contacts", [&] {
+    f.field("offset", c.wall_contacts.offset, R::particles_plus_one);
+    f.field("element", c.wall_contacts.element, R::wall_contacts);
+    f.field("touching", c.wall_contacts.touching, R::wall_contacts);
+    f.field("xi_m", c.wall_contacts.xi, R::wall_contacts);
+  });
+  f.each("walls", c.walls, [&](auto& wall) {
+    f.field("name", wall.name);
+    f.field("elements", wall.elements);
+    describe_wall_set_state([&](const char* name, auto member, auto /*engine_member*/) {
+      f.field(name, wall.*member);
+    });
+  });
+}
 
 }  // namespace thixodem::dem

@@ -9,9 +9,9 @@ add_library(thixodem_io
   scenario_kinetics.cpp    # K2: kinetics scenario format (docs/SCENARIO.md)
   kinetics_output.cpp      # K2: DIR/kinetics.csv + DIR/kinetics.h5
   scene_dem.cpp            # O: DEM scene format (docs/DEM_IO.md) -> dem::World
-  dem_output.cpp           # O: DIR/dem.h5 + dem.xdmf + dem_timeseries.csv, the run loop
+  dem_output.cpp           # O: DIR/dem.h5 (index) + dem_parts/ + dem.xdmf + dem_timeseries.csv, appended by parts
   bonds_clumps_h5.cpp      # B2: bonds, break log and clumps in snapshots; their checkpoint
-  dem_checkpoint.cpp       # DIR/checkpoint.h5 (world + run history), restart, the run loop with checkpoints
+  dem_checkpoint.cpp       # DIR/checkpoint.h5: the state to continue + where the outputs stood
 )
 target_include_directories(thixodem_io PUBLIC ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/generated)
 target_link_libraries(thixodem_io

@@ -1,10 +1,14 @@
 #pragma once
 // Atomic output: every result file is first written under a temporary name in the same
 // directory and renamed over the target only once it is complete, so an interrupted or failed
-// run never leaves a partial file where a user (or a script) expects a result.
+// run never leaves a partial file where a user (or a script) expects a result. A run that is
+// killed (kill -9, out of memory) cannot remove its temporaries; the next run that takes the
+// directory's lock (DirectoryLock) removes them (remove_stale_temporaries).
 #include <filesystem>
 #include <functional>
+#include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace thixodem::io {
 
@@ -19,5 +23,32 @@ void write_text_atomically(const std::filesystem::path& target, const std::strin
 
 // The temporary name used for `target` (exposed for tests): "<dir>/.<name>.tmp.<pid>".
 std::filesystem::path temporary_name_for(const std::filesystem::path& target);
+
+// Removes every temporary of `target` ("<dir>/.<name>.tmp.<any pid>"), whoever made it, and
+// returns how many. Only safe while no other process writes `target`: call it holding the
+// DirectoryLock of its directory.
+std::size_t remove_stale_temporaries(const std::filesystem::path& target);
+
+// An exclusive claim on a run directory for the life of the object: flock(2) on
+// "<dir>/<lock_name>". The kernel drops the lock when the holder dies in any way (kill -9
+// included), so holding it proves that no live run writes the directory and that every
+// temporary found there is a dead run's. The lock file itself stays (removing it would race
+// with a process that has it open). Throws DirectoryBusy if another process holds it.
+class DirectoryLock {
+ public:
+  DirectoryLock(const std::filesystem::path& dir, const std::string& lock_name);
+  ~DirectoryLock();
+  DirectoryLock(const DirectoryLock&) = delete;
+  DirectoryLock& operator=(const DirectoryLock&) = delete;
+  const std::filesystem::path& file() const { return file_; }
+
+ private:
+  std::filesystem::path file_;
+  int fd_ = -1;
+};
+
+struct DirectoryBusy : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
 
 }  // namespace thixodem::io

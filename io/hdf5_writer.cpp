@@ -1,5 +1,8 @@
 #include "io/hdf5_writer.hpp"
 
+#include <limits>
+#include <stdexcept>
+
 #include "thixodem_version.hpp"
 
 namespace thixodem::io {
@@ -19,6 +22,11 @@ void write_nd(H5::Group& group, const std::string& name, const std::vector<T>& v
   }
   H5::DataSet ds = group.createDataSet(name, type, space, props);
   if (total > 0) ds.write(values.data(), type);
+}
+
+std::string without_trailing_nuls(std::string s) {
+  while (!s.empty() && s.back() == '\0') s.pop_back();  // "" is stored as one NUL
+  return s;
 }
 }  // namespace
 
@@ -54,6 +62,21 @@ void write_attribute(H5::H5Object& object, const std::string& name, double value
   a.write(H5::PredType::NATIVE_DOUBLE, &value);
 }
 
+void write_text(H5::Group& group, const std::string& name, const std::string& text) {
+  H5::StrType type(H5::PredType::C_S1, text.empty() ? 1 : text.size());
+  H5::DataSpace scalar(H5S_SCALAR);
+  H5::DataSet ds = group.createDataSet(name, type, scalar);
+  ds.write(text.empty() ? std::string(1, '\0') : text, type);
+}
+
+std::string read_text(const H5::Group& group, const std::string& name) {
+  H5::DataSet ds = group.openDataSet(name);
+  if (ds.getTypeClass() != H5T_STRING) throw std::runtime_error("HDF5 dataset '" + name + "' is not text");
+  std::string s;
+  ds.read(s, ds.getStrType());
+  return without_trailing_nuls(std::move(s));
+}
+
 void write_table(H5::Group& group, const Table& table) {
   for (std::size_t i = 0; i < table.names.size(); ++i)
     write_dataset(group, table.names[i], table.columns[i]);
@@ -62,7 +85,7 @@ void write_table(H5::Group& group, const Table& table) {
 void write_provenance(H5::H5File& file, const std::string& scenario_text) {
   write_attribute(file, "thixodem_version", std::string(thixodem::version));
   write_attribute(file, "git_hash", std::string(thixodem::git_hash));
-  write_attribute(file, "scenario", scenario_text);
+  write_text(file, "scenario", scenario_text);
 }
 
 std::vector<double> read_dataset(const H5::Group& group, const std::string& name) {
@@ -79,6 +102,37 @@ std::string read_string_attribute(const H5::H5Object& object, const std::string&
   std::string s;
   a.read(a.getStrType(), s);
   return s;
+}
+
+void write_virtual_rows(H5::Group& group, const std::string& name, hsize_t total_rows, hsize_t cols,
+                        const std::vector<VirtualRows>& sources) {
+  const int rank = cols == 0 ? 1 : 2;
+  const hsize_t dims[2] = {total_rows, cols};
+  H5::DataSpace vspace(rank, dims);
+  H5::DSetCreatPropList props;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  props.setFillValue(H5::PredType::NATIVE_DOUBLE, &nan);
+  for (const VirtualRows& s : sources) {
+    if (s.rows == 0) continue;
+    if (s.rows > s.source_rows || s.first_row + s.rows > total_rows || (rank == 2 && s.column >= cols))
+      throw std::logic_error("write_virtual_rows: source " + s.file + ":" + s.dataset + " does not fit " + name);
+    const hsize_t src_dims[1] = {s.source_rows};
+    H5::DataSpace src(1, src_dims);
+    const hsize_t src_start[1] = {0}, src_count[1] = {s.rows};
+    src.selectHyperslab(H5S_SELECT_SET, src_count, src_start);
+    const hsize_t start[2] = {s.first_row, s.column}, count[2] = {s.rows, 1};
+    vspace.selectHyperslab(H5S_SELECT_SET, count, start);
+    if (H5Pset_virtual(props.getId(), vspace.getId(), s.file.c_str(), s.dataset.c_str(), src.getId()) < 0)
+      throw H5::PropListIException("write_virtual_rows", "H5Pset_virtual failed for " + s.file + ":" + s.dataset);
+  }
+  vspace.selectAll();
+  group.createDataSet(name, H5::PredType::NATIVE_DOUBLE, vspace, props);
+}
+
+H5::H5File in_memory_file(const std::string& name) {
+  H5::FileAccPropList fapl;
+  fapl.setCore(1 << 20, false);  // grow in 1 MiB steps; never written to disk
+  return H5::H5File(name, H5F_ACC_TRUNC, H5::FileCreatPropList::DEFAULT, fapl);
 }
 
 }  // namespace thixodem::io

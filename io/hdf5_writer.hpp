@@ -1,7 +1,9 @@
 #pragma once
 // Thin helpers over the HDF5 C++ API (1.10 on Debian 12): datasets from std::vector, string
-// attributes, and tables as one dataset per column. Every file carries the thixodem version and
-// git hash as root attributes (see write_provenance).
+// attributes, texts of any size, tables as one dataset per column, virtual datasets that
+// concatenate rows of datasets in other files, and in-memory files for trial writes. Every file
+// carries the thixodem version and git hash as root attributes and the scenario text as the
+// root dataset `scenario` (see write_provenance).
 #include <H5Cpp.h>
 
 #include <cstdint>
@@ -34,16 +36,47 @@ void write_dataset_2d(H5::Group& group, const std::string& name, const std::vect
 void write_dataset_2d(H5::Group& group, const std::string& name, const std::vector<int>& values,
                       std::size_t rows, std::size_t cols);
 
+// A string attribute. HDF5 keeps attributes in the object header, where one message is limited
+// to 64 KiB: for names, units and short descriptions only. Texts a user supplies (a scene, a
+// scenario, labels) go through write_text.
 void write_attribute(H5::H5Object& object, const std::string& name, const std::string& value);
 void write_attribute(H5::H5Object& object, const std::string& name, double value);
+
+// A text of any size as a scalar fixed-length string dataset `group/name` (h5py:
+// f[name][()].decode()). read_text reads it back (std::runtime_error if it is not text).
+void write_text(H5::Group& group, const std::string& name, const std::string& text);
+std::string read_text(const H5::Group& group, const std::string& name);
 
 // Each column of `table` becomes a dataset `group/<column name>`.
 void write_table(H5::Group& group, const Table& table);
 
-// Root attributes: thixodem_version, git_hash, and the scenario text (may be empty).
+// Root attributes thixodem_version and git_hash, and the scenario text (may be empty) as the
+// root dataset `scenario` (a dataset, so that a scene of any size fits).
 void write_provenance(H5::H5File& file, const std::string& scenario_text);
 
 std::vector<double> read_dataset(const H5::Group& group, const std::string& name);
 std::string read_string_attribute(const H5::H5Object& object, const std::string& name);
+
+// ---- virtual datasets: rows gathered from datasets in other files --------------------------
+// One source of a virtual dataset: the first `rows` elements of the 1-D dataset `dataset`
+// (which has `source_rows` elements) in `file` (a path relative to the virtual dataset's file,
+// searched beside it first: HDF5 looks in the directory of the file holding the virtual
+// dataset before the working directory), placed at rows [first_row, first_row + rows) of the
+// virtual dataset, in column `column` when it has two dimensions.
+struct VirtualRows {
+  std::string file, dataset;
+  hsize_t source_rows = 0, rows = 0, first_row = 0;
+  hsize_t column = 0;
+};
+// A virtual dataset of `total_rows` rows (cols = 0: one-dimensional) of doubles filled from
+// `sources`; elements no source covers (a source file deleted) read as NaN, never as a number.
+void write_virtual_rows(H5::Group& group, const std::string& name, hsize_t total_rows, hsize_t cols,
+                        const std::vector<VirtualRows>& sources);
+
+// ---- trial writes ----------------------------------------------------------------------------
+// An HDF5 file held in memory only (the core driver, no backing store): a writer can be run
+// once at the start of a run against it, so that anything it would refuse (an over-long
+// attribute, an unusual name) is refused then and not after hours of stepping.
+H5::H5File in_memory_file(const std::string& name);
 
 }  // namespace thixodem::io

@@ -23,9 +23,8 @@ void check_lengths(const KineticsSeries& s) {
   if (!ok) throw std::logic_error("KineticsSeries: columns of different lengths");
 }
 
-void write_h5(const std::filesystem::path& path, const KineticsSeries& s,
-              const kinetics::Schedule& schedule, const KineticsRunInfo& info) {
-  H5::H5File file(path.string(), H5F_ACC_TRUNC);
+void write_h5(H5::H5File& file, const KineticsSeries& s, const kinetics::Schedule& schedule,
+              const KineticsRunInfo& info) {
   write_provenance(file, info.scenario_text);
   write_attribute(file, "scenario_source", info.scenario_source);
   write_attribute(file, "units", info.units);
@@ -74,7 +73,7 @@ void write_h5(const std::filesystem::path& path, const KineticsSeries& s,
   write_dataset(seg, "t_end_s", end);
   write_dataset(seg, "shear_rate_start_per_s", g0);
   write_dataset(seg, "shear_rate_end_per_s", g1);
-  write_attribute(seg, "labels", labels);  // one label per line, in segment order
+  write_text(seg, "labels", labels);  // one label per line, in segment order (a dataset: any size)
 }
 
 }  // namespace
@@ -121,13 +120,35 @@ std::vector<std::filesystem::path> write_kinetics_outputs(const std::filesystem:
       // H5::Exception is not a std::exception: convert, so callers see an ordinary error.
       try {
         H5::Exception::dontPrint();
-        write_h5(tmp_h5, series, schedule, info);
+        H5::H5File file(tmp_h5.string(), H5F_ACC_TRUNC);
+        write_h5(file, series, schedule, info);
+        file.close();
       } catch (const H5::Exception& e) {
         throw std::runtime_error("HDF5 error writing " + h5.string() + ": " + e.getDetailMsg());
       }
     });
   });
   return {csv, h5};
+}
+
+void trial_kinetics_outputs(const std::filesystem::path& dir, const kinetics::Schedule& schedule,
+                            const KineticsRunInfo& info) {
+  std::filesystem::create_directories(dir);
+  const std::filesystem::path probe = temporary_name_for(dir / "kinetics.csv");
+  {
+    std::ofstream out(probe, std::ios::binary | std::ios::trunc);
+    if (!out) throw std::runtime_error("cannot write in the output directory " + dir.string());
+  }
+  std::filesystem::remove(probe);
+  try {
+    H5::Exception::dontPrint();
+    H5::H5File file = in_memory_file("trial_kinetics_" + probe.filename().string() + ".h5");
+    write_h5(file, KineticsSeries{}, schedule, info);
+    file.close();
+  } catch (const H5::Exception& e) {
+    throw std::runtime_error("HDF5 error in a trial write of " + (dir / "kinetics.h5").string() +
+                             " (before the run): " + e.getDetailMsg());
+  }
 }
 
 }  // namespace thixodem::io

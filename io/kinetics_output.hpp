@@ -1,8 +1,9 @@
 #pragma once
 // Output of `thixodem kinetics`: the time series of the population model over a schedule,
 // written as DIR/kinetics.csv (one row per output time) and DIR/kinetics.h5 (the same columns
-// as datasets under /timeseries, the schedule under /segments, and the provenance — thixodem
-// version, git hash and the full scenario text — as root attributes). Both files are written
+// as datasets under /timeseries, the schedule under /segments (its labels as the text dataset
+// /segments/labels), and the provenance — thixodem version and git hash as root attributes, the
+// full scenario text as the root dataset `scenario`, of any size). Both files are written
 // under temporary names and renamed only once both are complete, so a failure never leaves a
 // partial result (io::write_atomically).
 #include <filesystem>
@@ -46,9 +47,14 @@ struct KineticsRunInfo {
 Table kinetics_table(const KineticsSeries& series);
 
 // Writes DIR/kinetics.csv and DIR/kinetics.h5 (creates DIR). Returns the two paths.
+// trial_kinetics_outputs does at the start of a run what could otherwise only fail at its end:
+// creates DIR, writes and removes a temporary there, and writes the HDF5 file of an empty series
+// into memory (io::in_memory_file). Throws std::runtime_error (or the filesystem's error).
 std::vector<std::filesystem::path> write_kinetics_outputs(const std::filesystem::path& dir,
                                                           const KineticsSeries& series,
                                                           const kinetics::Schedule& schedule,
                                                           const KineticsRunInfo& info);
+void trial_kinetics_outputs(const std::filesystem::path& dir, const kinetics::Schedule& schedule,
+                            const KineticsRunInfo& info);
 
 }  // namespace thixodem::io

@@ -22,15 +22,20 @@ const std::vector<double>& Table::column(const std::string& name) const {
   throw std::out_of_range("Table: no column '" + name + "'");
 }
 
-std::string to_csv(const Table& table) {
+std::string csv_header(const Table& table) {
   std::string s;
   for (std::size_t i = 0; i < table.names.size(); ++i) {
     if (i) s += ',';
     s += table.names[i];
   }
   s += '\n';
+  return s;
+}
+
+std::string csv_rows(const Table& table, std::size_t first, std::size_t end) {
+  std::string s;
   char buf[32];
-  for (std::size_t r = 0; r < table.rows(); ++r) {
+  for (std::size_t r = first; r < end; ++r) {
     for (std::size_t i = 0; i < table.columns.size(); ++i) {
       if (i) s += ',';
       std::snprintf(buf, sizeof buf, "%.17g", table.columns[i][r]);
@@ -40,6 +45,8 @@ std::string to_csv(const Table& table) {
   }
   return s;
 }
+
+std::string to_csv(const Table& table) { return csv_header(table) + csv_rows(table, 0, table.rows()); }
 
 void write_csv(const std::filesystem::path& target, const Table& table) {
   write_text_atomically(target, to_csv(table));

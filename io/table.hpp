@@ -19,5 +19,9 @@ struct Table {
 // CSV with a header line; numbers in round-trip precision (%.17g). Written atomically.
 void write_csv(const std::filesystem::path& target, const Table& table);
 std::string to_csv(const Table& table);
+// The pieces of to_csv, for a CSV appended as rows arrive: the header line, and the lines of
+// rows [first, end) (to_csv = csv_header + csv_rows(0, rows)).
+std::string csv_header(const Table& table);
+std::string csv_rows(const Table& table, std::size_t first, std::size_t end);
 
 }  // namespace thixodem::io

@@ -1,7 +1,9 @@
 # Fails if a kinetics source includes a dem header or vice versa (data flows one way:
-# scenario -> kinetics / dem -> coupling -> outputs).
+# scenario -> kinetics / dem -> coupling -> outputs), or if an engine or io includes the
+# driver (the time loops sit above io's readers and writers).
 set(bad "")
-foreach(pair "kinetics;dem" "dem;kinetics" "kinetics;coupling" "dem;coupling" "kinetics;io" "dem;io")
+foreach(pair "kinetics;dem" "dem;kinetics" "kinetics;coupling" "dem;coupling" "kinetics;io" "dem;io"
+             "dem;driver" "kinetics;driver" "io;driver")
   list(GET pair 0 module)
   list(GET pair 1 forbidden)
   file(GLOB_RECURSE srcs ${SOURCE_DIR}/${module}/*.hpp ${SOURCE_DIR}/${module}/*.cpp)

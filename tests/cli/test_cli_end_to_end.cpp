@@ -137,9 +137,37 @@ TEST_CASE("thixodem kinetics SCENARIO writes the scenario text and version into 
   REQUIRE(r.status == 0);
   CHECK(r.out.empty());
   H5::H5File f((d / "res" / "kinetics.h5").string(), H5F_ACC_RDONLY);
-  CHECK(thixodem::io::read_string_attribute(f, "scenario") == slurp(scene));
+  CHECK(thixodem::io::read_text(f, "scenario") == slurp(scene));
   CHECK(thixodem::io::read_string_attribute(f, "thixodem_version") == thixodem::version);
   CHECK(thixodem::io::read_string_attribute(f, "git_hash") == thixodem::git_hash);
+  fs::remove_all(d);
+}
+
+TEST_CASE("thixodem kinetics: a scenario of more than 64 KiB runs to the end with its text and labels stored") {
+  // HDF5 keeps attributes in the object header (one message < 64 KiB): a scenario text stored
+  // as an attribute failed only when the results were written, after the whole integration
+  const fs::path d = scratch("big");
+  std::string text = "# a long protocol: 1200 alternating rest and shear levels\nseries = 1\nunits = \"si\"\n\n"
+                     "[output]\ninterval_s = 600\nN_star = 5903\n\n[[schedule]]\nlabel = \"rest\"\nduration_min = 5\n";
+  std::string labels = "rest";
+  for (int k = 0; k < 1200; ++k) {
+    const std::string label = "level " + std::to_string(k) + (k % 2 ? " (rest between two shearing levels)" : " at 2.5 rpm");
+    text += "\n[[schedule]]\nlabel = \"" + label + "\"\nduration_s = 10\n" + (k % 2 ? "" : "rotor_rpm = 2.5\n");
+    labels += "\n" + label;
+  }
+  REQUIRE(text.size() > 70000);
+  REQUIRE(labels.size() > 36000);
+  {
+    std::ofstream(d / "big.toml") << text;
+  }
+  const Run r = run_thixodem("kinetics big.toml -o res -q", d);
+  INFO(r.err);
+  REQUIRE(r.status == 0);
+  H5::H5File f((d / "res" / "kinetics.h5").string(), H5F_ACC_RDONLY);
+  CHECK(thixodem::io::read_text(f, "scenario") == text);
+  CHECK(thixodem::io::read_text(f.openGroup("/segments"), "labels") == labels);
+  CHECK(thixodem::io::read_dataset(f.openGroup("/segments"), "t_end_s").size() == 1201);
+  CHECK(fs::exists(d / "res" / "kinetics.csv"));
   fs::remove_all(d);
 }
 

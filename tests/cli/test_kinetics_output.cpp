@@ -66,7 +66,7 @@ TEST_CASE("kinetics output: CSV columns and HDF5 datasets with version and git h
   CHECK(csv.find("\n300,5,1,0,0.25,0.25,0.5,2983,1052.5,1,2,1\n") != std::string::npos);
 
   H5::H5File f((dir / "kinetics.h5").string(), H5F_ACC_RDONLY);
-  CHECK(thixodem::io::read_string_attribute(f, "scenario") == info.scenario_text);
+  CHECK(thixodem::io::read_text(f, "scenario") == info.scenario_text);
   CHECK(thixodem::io::read_string_attribute(f, "thixodem_version") == thixodem::version);
   CHECK(thixodem::io::read_string_attribute(f, "git_hash") == thixodem::git_hash);
   H5::Group ts = f.openGroup("/timeseries");
@@ -74,7 +74,7 @@ TEST_CASE("kinetics output: CSV columns and HDF5 datasets with version and git h
   CHECK(thixodem::io::read_dataset(ts, "t_min") == std::vector<double>{0.0, 5.0});
   H5::Group seg = f.openGroup("/segments");
   CHECK(thixodem::io::read_dataset(seg, "t_end_s") == std::vector<double>{300.0});
-  CHECK(thixodem::io::read_string_attribute(seg, "labels") == "rest");
+  CHECK(thixodem::io::read_text(seg, "labels") == "rest");
   // nothing else in the directory (no temporaries)
   int n = 0;
   for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir)) ++n;

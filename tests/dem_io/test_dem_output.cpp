@@ -1,7 +1,9 @@
-// The DEM output (io/dem_output.hpp): the HDF5 file, its XDMF sidecar and the CSV are written,
-// readable and consistent (every XDMF DataItem names an existing dataset of that size); the
-// time series follows free fall exactly (velocity Verlet is exact for constant acceleration);
-// a failed run leaves no file; a NaN fault keeps the last good snapshot and says so.
+// The DEM output (io/dem_output.hpp) through the run loop (driver/dem_run.hpp): the HDF5 index
+// and its parts, the XDMF sidecar and the CSV are written, readable and consistent (every XDMF
+// DataItem names an existing dataset of that size, the virtual time series equals the CSV);
+// the time series follows free fall exactly (velocity Verlet is exact for constant
+// acceleration); a run that fails before its first publication leaves no result file; a NaN
+// fault keeps the last good snapshot and says so.
 #include <catch2/catch.hpp>
 
 #include <H5Cpp.h>
@@ -18,6 +20,7 @@
 
 #include "dem/world.hpp"
 #include "dem_io_support.hpp"
+#include "driver/dem_run.hpp"
 #include "io/atomic_file.hpp"
 #include "io/dem_output.hpp"
 #include "io/hdf5_writer.hpp"
@@ -27,18 +30,18 @@
 using namespace dem_io_test;
 namespace io = thixodem::io;
 namespace dem = thixodem::dem;
+namespace driver = thixodem::driver;
 using dem::Vec3;
 
 namespace {
 
 using test_support::slurp;
 
-std::size_t files_in(const fs::path& dir) {
+// Temporaries ("....tmp.<pid>") anywhere under `dir`: none may be left by a run that ended.
+std::size_t temporaries_in(const fs::path& dir) {
   std::size_t n = 0;
-  for (const auto& e : fs::directory_iterator(dir)) {
-    (void)e;
-    ++n;
-  }
+  for (const auto& e : fs::recursive_directory_iterator(dir))
+    if (e.path().filename().string().find(".tmp.") != std::string::npos) ++n;
   return n;
 }
 
@@ -119,7 +122,7 @@ TEST_CASE("free fall in the time series follows z0 - g t^2 / 2 and conserves ene
   w.initialize();
   const fs::path dir = scratch("freefall");
   io::DemOutput out(dir, w, info_for("freefall"));
-  const io::DemRunResult r = io::run_dem(w, out, {200, 100, 10});
+  const driver::DemRunResult r = driver::run_dem(w, out, {200, 100, 10});
   REQUIRE_FALSE(r.faulted);
   const io::Table& t = out.timeseries();
   REQUIRE(t.rows() == 21);  // steps 0, 10, ..., 200
@@ -139,17 +142,17 @@ TEST_CASE("the HDF5 file, the XDMF sidecar and the CSV are written and agree") {
   io::DemOutput out(dir, *w, info_for("files"));
   MarkerHook hook;
   out.add_hook(&hook);
-  const io::DemRunResult r = io::run_dem(*w, out, {40, 10, 5});
+  const driver::DemRunResult r = driver::run_dem(*w, out, {40, 10, 5});
   REQUIRE_FALSE(r.faulted);
   REQUIRE(fs::exists(r.files.h5));
   REQUIRE(fs::exists(r.files.xdmf));
   REQUIRE(fs::exists(r.files.csv));
-  CHECK(files_in(dir) == 3);  // no temporary left behind
-  CHECK(hook.calls == 5);     // snapshots at steps 0, 10, 20, 30, 40
+  CHECK(temporaries_in(dir) == 0);
+  CHECK(hook.calls == 5);  // snapshots at steps 0, 10, 20, 30, 40
 
   H5::H5File f(r.files.h5.string(), H5F_ACC_RDONLY);
   CHECK(io::read_string_attribute(f, "status") == "complete");
-  CHECK(io::read_string_attribute(f, "scenario") == "# scene text of files");
+  CHECK(io::read_text(f, "scenario") == "# scene text of files");
   CHECK(!io::read_string_attribute(f, "thixodem_version").empty());
   CHECK(int_attribute(f, "snapshot_count") == 5);
   CHECK(int_attribute(f, "particles") == 3);
@@ -201,18 +204,28 @@ TEST_CASE("the HDF5 file, the XDMF sidecar and the CSV are written and agree") {
   for (std::size_t k = 0; k < 5; ++k) CHECK(times[k] == Approx(static_cast<double>(10 * k) * 1e-5).epsilon(1e-12));
   CHECK(xdmf.find("CollectionType=\"Temporal\"") != std::string::npos);
   CHECK(xdmf.find("TopologyType=\"Polyvertex\"") != std::string::npos);
+  // the virtual time series of the index holds the CSV's rows; the wall loads are its columns
+  const io::Table& t = out.timeseries();
+  for (std::size_t c = 0; c < cols.size(); ++c)
+    CHECK(io::read_dataset(f.openGroup("/timeseries"), cols[c]) == t.columns[c]);
+  const std::vector<double> F = io::read_dataset(f.openGroup("/walls/beaker"), "force_N");
+  REQUIRE(F.size() == 3 * t.rows());
+  const std::size_t c0 = io::dem_timeseries_first_wall_column + io::dem_timeseries_columns_per_wall;
+  for (std::size_t row = 0; row < t.rows(); ++row)
+    for (std::size_t d = 0; d < 3; ++d) CHECK(F[3 * row + d] == t.columns[c0 + d][row]);
+  CHECK(io::read_string_attribute(f, "status") == "complete");
 }
 
-TEST_CASE("a run that fails before finishing leaves no file behind") {
+TEST_CASE("a run that fails before its first publication leaves no result file behind") {
   auto w = small_world();
   const fs::path dir = scratch("atomic");
   fs::path tmp;
   try {
     io::DemOutput out(dir, *w, info_for("atomic"));
-    tmp = out.temporary_h5();
     out.record(*w);
     out.snapshot(*w);
-    CHECK(fs::exists(tmp));  // the run writes under the temporary name
+    tmp = out.temporary_h5();
+    CHECK(fs::exists(tmp));  // the live part is written under a temporary name
     w->advance(3);
     throw std::runtime_error("interrupted");
   } catch (const std::runtime_error& e) {
@@ -222,20 +235,20 @@ TEST_CASE("a run that fails before finishing leaves no file behind") {
   CHECK_FALSE(fs::exists(dir / "dem.h5"));
   CHECK_FALSE(fs::exists(dir / "dem.xdmf"));
   CHECK_FALSE(fs::exists(dir / "dem_timeseries.csv"));
-  CHECK(files_in(dir) == 0);
+  CHECK(temporaries_in(dir) == 0);
 }
 
 TEST_CASE("a NaN injected into a particle stops the run and keeps the last good snapshot") {
   auto w = small_world();
   const fs::path dir = scratch("nan");
   io::DemOutput out(dir, *w, info_for("nan"));
-  io::DemRunCallbacks cb;
+  driver::DemRunCallbacks cb;
   const std::uint32_t victim = 1;
   cb.before_step = [&](dem::World& world) {
     if (world.step_count() == 37)
       world.particles().v[world.index_of(victim)].y() = std::numeric_limits<double>::quiet_NaN();
   };
-  const io::DemRunResult r = io::run_dem(*w, out, {100, 10, 5}, cb);
+  const driver::DemRunResult r = driver::run_dem(*w, out, {100, 10, 5}, cb);
   REQUIRE(r.faulted);
   CHECK(r.fault_step == 38);  // detected within the step that used the NaN
   CHECK(r.fault_particle_id == victim);
@@ -243,7 +256,7 @@ TEST_CASE("a NaN injected into a particle stops the run and keeps the last good 
   REQUIRE(fs::exists(r.files.h5));
   REQUIRE(fs::exists(r.files.xdmf));
   REQUIRE(fs::exists(r.files.csv));
-  CHECK(files_in(dir) == 3);
+  CHECK(temporaries_in(dir) == 0);
 
   H5::H5File f(r.files.h5.string(), H5F_ACC_RDONLY);
   CHECK(io::read_string_attribute(f, "status") == "faulted");
@@ -276,14 +289,14 @@ TEST_CASE("the scene text and the run plan go through a whole scene run") {
   info.scene_source = s.source_name;
   info.scene_name = s.name;
   io::DemOutput out(dir, *w, info);
-  const io::DemRunPlan plan{io::steps_for(s, w->dt_s()), io::snapshot_every_steps(s, w->dt_s()),
+  const driver::DemRunPlan plan{io::steps_for(s, w->dt_s()), io::snapshot_every_steps(s, w->dt_s()),
                             io::timeseries_every_steps(s, w->dt_s())};
   CHECK(plan.steps == 10);
   CHECK(plan.snapshot_every == 1);  // default: 10 snapshots over the run
-  const io::DemRunResult r = io::run_dem(*w, out, plan);
+  const driver::DemRunResult r = driver::run_dem(*w, out, plan);
   REQUIRE_FALSE(r.faulted);
   H5::H5File f(r.files.h5.string(), H5F_ACC_RDONLY);
-  CHECK(io::read_string_attribute(f, "scenario") == tiny_scene());
+  CHECK(io::read_text(f, "scenario") == tiny_scene());
   CHECK(io::read_string_attribute(f, "scene_name") == "tiny");
   CHECK(int_attribute(f, "snapshot_count") == 11);
 }

@@ -1,10 +1,11 @@
-// Checkpoint and restart of `thixodem dem` end to end (io/dem_checkpoint.hpp, app/cmd_dem.cpp).
-// The reference is always the UNINTERRUPTED run of the same scene: a run stopped early with
-// --steps and restarted with --restart, and a run that died after a periodic checkpoint and
-// was restarted from it, must leave the same dem_timeseries.csv and dem.xdmf (text equality:
-// the CSV holds every value in round-trip precision), the same snapshots (every position,
-// velocity and angular velocity bit for bit) in dem.h5. A damaged, foreign or mismatched
-// checkpoint gives exit status 2 and a message naming the file and the problem.
+// Checkpoint and restart of `thixodem dem` end to end (io/dem_checkpoint.hpp,
+// driver/dem_run.hpp, app/cmd_dem.cpp). The reference is always the UNINTERRUPTED run of the
+// same scene: a run stopped early with --steps and restarted with --restart, and a run that
+// died after a periodic checkpoint and was restarted from it, must leave the same
+// dem_timeseries.csv and dem.xdmf (text equality: the CSV holds every value in round-trip
+// precision), the same snapshots (every position, velocity and angular velocity bit for bit)
+// in dem.h5. A damaged, foreign or mismatched checkpoint gives exit status 2 and a message
+// naming the file and the problem.
 #include <catch2/catch.hpp>
 
 #include <H5Cpp.h>
@@ -23,6 +24,8 @@
 #include "tests/support/cli_process.hpp"
 #include "dem/clump_system.hpp"
 #include "dem_io_support.hpp"
+#include "dem_run_compare.hpp"
+#include "driver/dem_run.hpp"
 #include "io/dem_checkpoint.hpp"
 #include "io/dem_output.hpp"
 #include "io/hdf5_writer.hpp"
@@ -30,74 +33,9 @@
 
 using namespace dem_io_test;
 namespace io = thixodem::io;
+namespace driver = thixodem::driver;
 
 namespace {
-
-// 120 spheres poured into a beaker onto a rising floor around a turning rotor: 300 steps, a
-// row every 10 steps, a snapshot and a checkpoint every 50.
-std::string restart_scene(int seed = 4) {
-  return R"(name = "restart"
-dt_s = 2e-5
-steps = 300
-snapshot_interval_s = 1e-3
-timeseries_interval_s = 2e-4
-reorder_interval_steps = 30
-seed = )" + std::to_string(seed) + R"(
-thread_balance = "cost"  # so that a restart reproduces the uninterrupted run bit for bit
-[output]
-checkpoint_interval_s = 1e-3
-
-[particles]
-count = 120
-r_min_mm = 1.0
-r_max_mm = 1.4
-density_kg_per_m3 = 2500
-region = "annulus"
-rho_min_mm = 3.05
-rho_max_mm = 14.0
-z_min_mm = 0.5
-z_max_mm = 20.0
-velocity_m_per_s = [-1.5, 0.5, -1.5]
-
-[contact.particle]
-k_n_N_per_m = 1000
-k_s_N_per_m = 300
-C_n = 0.3
-friction = 0.4
-
-[contact.wall]
-k_n_N_per_m = 1000
-k_s_N_per_m = 300
-C_n = 0.3
-friction = 0.5
-
-[[walls]]
-name = "floor"
-kind = "plane"
-point_mm = [0.0, 0.0, 0.0]
-normal = [0.0, 0.0, 1.0]
-velocity_mm_per_s = [0.0, 0.0, 10.0]
-
-[[walls]]
-name = "beaker"
-kind = "cylinder"
-side = "inside"
-radius_mm = 15.0
-z_min_mm = -5.0
-z_max_mm = 30.0
-
-[[walls]]
-name = "rotor"
-kind = "cylinder"
-side = "outside"
-radius_mm = 3.0
-z_min_mm = 1.0
-z_max_mm = 25.0
-bottom_cap = true
-top_cap = true
-rpm = 200
-)";
-}
 
 using test_support::has;
 using test_support::Run;
@@ -111,47 +49,6 @@ void write(const fs::path& p, const std::string& text) {
 Run run_cli(const std::string& args, const fs::path& cwd) {
   // passive OpenMP waits: the same results, but no spinning on shared cores (2-thread runs)
   return test_support::run_program(THIXODEM_EXE, args, cwd, "OMP_WAIT_POLICY=passive");
-}
-
-std::vector<double> dataset(const H5::H5File& f, const std::string& path) {
-  H5::DataSet ds = f.openDataSet(path);
-  std::vector<double> v(static_cast<std::size_t>(ds.getSpace().getSimpleExtentNpoints()));
-  if (!v.empty()) ds.read(v.data(), H5::PredType::NATIVE_DOUBLE);
-  return v;
-}
-
-double attribute(const H5::H5Object& o, const std::string& name) {
-  double x = 0.0;
-  o.openAttribute(name).read(H5::PredType::NATIVE_DOUBLE, &x);
-  return x;
-}
-
-// dem.h5, dem.xdmf and dem_timeseries.csv of two run directories are those of the same run:
-// text equality for the CSV and the XDMF; every snapshot's particle datasets bit for bit.
-void require_same_outputs(const fs::path& a, const fs::path& b) {
-  const std::string csv_a = slurp(a / "dem_timeseries.csv");
-  const std::string csv_b = slurp(b / "dem_timeseries.csv");
-  CHECK(std::count(csv_a.begin(), csv_a.end(), '\n') == 32);  // header + rows at 0, 10, ..., 300
-  CHECK(csv_a == csv_b);
-  CHECK(slurp(a / "dem.xdmf") == slurp(b / "dem.xdmf"));
-  H5::H5File fa((a / "dem.h5").string(), H5F_ACC_RDONLY);
-  H5::H5File fb((b / "dem.h5").string(), H5F_ACC_RDONLY);
-  const hsize_t na = fa.openGroup("/snapshots").getNumObjs();
-  REQUIRE(na == 7);  // steps 0, 50, ..., 300
-  REQUIRE(fb.openGroup("/snapshots").getNumObjs() == na);
-  for (hsize_t k = 0; k < na; ++k) {
-    char g[32];
-    std::snprintf(g, sizeof g, "/snapshots/%06llu", static_cast<unsigned long long>(k));
-    INFO(g);
-    CHECK(attribute(fa.openGroup(g), "time_s") == attribute(fb.openGroup(g), "time_s"));
-    for (const char* d : {"position_m", "velocity_m_s", "omega_rad_s", "walls/vertices_m"}) {
-      const auto va = dataset(fa, std::string(g) + "/" + d);
-      const auto vb = dataset(fb, std::string(g) + "/" + d);
-      REQUIRE(va.size() == vb.size());
-      CHECK(std::memcmp(va.data(), vb.data(), va.size() * sizeof(double)) == 0);
-    }
-  }
-  CHECK(io::read_string_attribute(fb, "status") == "complete");
 }
 
 }  // namespace
@@ -171,7 +68,7 @@ TEST_CASE("a run stopped early with --steps and restarted writes the outputs of 
   REQUIRE(rest.status == 0);
   CHECK(has(rest.out, "restart from part/checkpoint.h5: step 137"));
   CHECK(has(rest.out, "run: 163 steps"));
-  require_same_outputs(d / "whole", d / "part");
+  require_same_outputs(d / "whole", d / "part", 31, 7);
 }
 
 TEST_CASE("a run that died after a periodic checkpoint restarts from it to the uninterrupted outputs") {
@@ -189,9 +86,9 @@ TEST_CASE("a run that died after a periodic checkpoint restarts from it to the u
     info.scene_source = scene.source_name;
     info.scene_name = scene.name;
     io::DemOutput out(d / "crashed", *world, info);
-    io::DemRunPlan plan{io::steps_for(scene, dt), io::snapshot_every_steps(scene, dt),
-                        io::timeseries_every_steps(scene, dt)};
-    io::DemCheckpointPlan ck;
+    driver::DemRunPlan plan{io::steps_for(scene, dt), io::snapshot_every_steps(scene, dt),
+                            io::timeseries_every_steps(scene, dt)};
+    driver::DemCheckpointPlan ck;
     ck.file = d / "crashed" / "checkpoint.h5";
     ck.every_steps = io::checkpoint_every_steps(scene, dt);
     REQUIRE(ck.every_steps == 50);
@@ -200,19 +97,25 @@ TEST_CASE("a run that died after a periodic checkpoint restarts from it to the u
     ck.meta.scene_name = scene.name;
     ck.meta.record_every = plan.record_every;
     ck.meta.snapshot_every = plan.snapshot_every;
-    io::DemRunCallbacks cb;
+    driver::DemRunCallbacks cb;
     cb.before_step = [](thixodem::dem::World& w) {
       if (w.step_count() == 123) throw std::runtime_error("killed");
     };
-    CHECK_THROWS_WITH(io::run_dem_with_checkpoints(*world, out, plan, ck, cb), "killed");
+    CHECK_THROWS_WITH(driver::run_dem_with_checkpoints(*world, out, plan, ck, cb), "killed");
   }
-  CHECK_FALSE(fs::exists(d / "crashed" / "dem.h5"));  // a failed run publishes nothing
+  {
+    // what the failed run left: the outputs as published with the checkpoint of step 100
+    H5::H5File f((d / "crashed" / "dem.h5").string(), H5F_ACC_RDONLY);
+    CHECK(io::read_string_attribute(f, "status") == "running");
+    CHECK(f.openGroup("/snapshots").getNumObjs() == 3);  // steps 0, 50, 100
+    CHECK(dataset(f, "/timeseries/step").back() == 100.0);
+  }
   REQUIRE(fs::exists(d / "crashed" / "checkpoint.h5"));
   const Run rest = run_cli("dem scene.toml --restart crashed/checkpoint.h5 --threads 2", d);
   INFO(rest.out << rest.err);
   REQUIRE(rest.status == 0);
   CHECK(has(rest.out, "restart from crashed/checkpoint.h5: step 100"));
-  require_same_outputs(d / "whole", d / "crashed");
+  require_same_outputs(d / "whole", d / "crashed", 31, 7);
 }
 
 TEST_CASE("the checkpoint file round-trips the world state bit for bit") {
@@ -222,10 +125,13 @@ TEST_CASE("the checkpoint file round-trips the world state bit for bit") {
   world->advance(77);
   io::DemCheckpointMeta meta;
   meta.scene_text = scene.text;
-  io::DemRunHistory history;
-  for (const auto& name : io::dem_timeseries_columns(*world)) history.rows.add_column(name, {0.5});
-  history.snapshots.push_back(io::capture_snapshot_state(*world));
-  io::write_dem_checkpoint(d / "c.h5", *world, meta, history);
+  meta.scene_name = "restart";
+  meta.record_every = 10;
+  meta.snapshot_every = 50;
+  meta.checkpoint_every = 50;
+  meta.end_step = 300;
+  const io::DemOutputPosition position{0x1234abcd5678ef00ULL, 2, {8, 5}};
+  io::write_dem_checkpoint(d / "c.h5", *world, meta, position);
   const io::DemCheckpoint back = io::read_dem_checkpoint(d / "c.h5");
   const thixodem::dem::WorldCheckpoint now = world->checkpoint();
   const auto& p = back.world.particles;
@@ -243,8 +149,32 @@ TEST_CASE("the checkpoint file round-trips the world state bit for bit") {
   CHECK(back.world.step == 77);
   CHECK(back.world.time_step.limited_by == now.time_step.limited_by);
   CHECK(back.meta.scene_text == scene.text);
-  CHECK(back.history.rows.names == history.rows.names);
-  CHECK(back.history.snapshots.at(0).x == history.snapshots.at(0).x);
+  CHECK(back.meta.scene_name == "restart");
+  CHECK(back.meta.record_every == 10);
+  CHECK(back.meta.snapshot_every == 50);
+  CHECK(back.meta.checkpoint_every == 50);
+  CHECK(back.meta.end_step == 300);
+  CHECK(back.output.run_id == position.run_id);
+  CHECK(back.output.snapshots == 2);
+  CHECK(back.output.series_rows == position.series_rows);
+  // every field of the world along its description, compared as stored
+  CHECK(back.world.pass_begin == now.pass_begin);
+  CHECK(back.world.index_of_id == now.index_of_id);
+  CHECK(back.world.particle_particle == now.particle_particle);
+  CHECK(back.world.rebuilds == now.rebuilds);
+  CHECK(back.world.pairs.max_per_particle == now.pairs.max_per_particle);
+  CHECK(back.world.pairs.special == now.pairs.special);
+  CHECK(back.world.pairs.state == now.pairs.state);
+  CHECK(back.world.walls.at(2).R == now.walls.at(2).R);
+  CHECK(back.world.walls.at(2).params == now.walls.at(2).params);
+  CHECK(back.world.walls.at(1).omega_override == now.walls.at(1).omega_override);
+  CHECK(back.world.walls.at(0).velocity == now.walls.at(0).velocity);
+  CHECK(back.world.walls.at(0).contacts == now.walls.at(0).contacts);
+  CHECK(back.world.threads == now.threads);
+  CHECK(back.world.time_step.automatic == now.time_step.automatic);
+  // the checkpoint file holds no outputs: its size does not depend on them
+  H5::H5File f((d / "c.h5").string(), H5F_ACC_RDONLY);
+  CHECK_FALSE(f.nameExists("run"));
 }
 
 TEST_CASE("a damaged foreign or mismatched checkpoint is refused with exit status 2") {
@@ -383,19 +313,22 @@ TEST_CASE("periodic checkpoints follow the interval and the default skips those 
     io::DemOutputInfo info;
     info.scene_text = scene.text;
     io::DemOutput out(d / "out", *world, info);
-    const io::DemRunPlan plan{io::steps_for(scene, dt), io::snapshot_every_steps(scene, dt),
-                              io::timeseries_every_steps(scene, dt)};
-    io::DemCheckpointPlan ck;
+    const driver::DemRunPlan plan{io::steps_for(scene, dt), io::snapshot_every_steps(scene, dt),
+                                  io::timeseries_every_steps(scene, dt)};
+    driver::DemCheckpointPlan ck;
     ck.file = d / "out" / "checkpoint.h5";
     ck.every_steps = 50;
     ck.min_wall_s_between = min_wall_s;
-    const io::DemCheckpointRunResult r = io::run_dem_with_checkpoints(*world, out, plan, ck);
+    const driver::DemCheckpointRunResult r = driver::run_dem_with_checkpoints(*world, out, plan, ck);
     REQUIRE_FALSE(r.run.faulted);
     // steps 50, 100, ..., 300 (the last is also the end: written once); with the minute rule
     // this sub-second run writes only its final one
     CHECK(r.checkpoints_written == (min_wall_s > 0.0 ? 1u : 6u));
     CHECK(r.last_checkpoint_step == 300);
     CHECK(io::read_dem_checkpoint(ck.file).world.step == 300);
+    // the outputs are published with every checkpoint, and once more at the end (status
+    // complete); with the minute rule only at the end, before the final checkpoint
+    CHECK(out.publications() == (min_wall_s > 0.0 ? 1u : 7u));
   }
 }
 
@@ -411,9 +344,9 @@ TEST_CASE("a stop request writes a checkpoint of the state reached and the resta
     io::DemOutputInfo info;
     info.scene_text = scene.text;
     io::DemOutput out(d / "stopped", *world, info);
-    const io::DemRunPlan plan{io::steps_for(scene, dt), io::snapshot_every_steps(scene, dt),
-                              io::timeseries_every_steps(scene, dt)};
-    io::DemCheckpointPlan ck;
+    const driver::DemRunPlan plan{io::steps_for(scene, dt), io::snapshot_every_steps(scene, dt),
+                                  io::timeseries_every_steps(scene, dt)};
+    driver::DemCheckpointPlan ck;
     ck.file = d / "stopped" / "checkpoint.h5";
     ck.every_steps = 0;  // no periodic ones: the checkpoint left is the stop's
     ck.meta.scene_text = scene.text;
@@ -423,23 +356,28 @@ TEST_CASE("a stop request writes a checkpoint of the state reached and the resta
     ck.meta.snapshot_every = plan.snapshot_every;
     volatile std::sig_atomic_t stop = 0;  // what the SIGINT handler of `thixodem dem` sets
     ck.stop_requested = &stop;
-    io::DemRunCallbacks cb;
+    driver::DemRunCallbacks cb;
     cb.before_step = [&stop](thixodem::dem::World& w) {
       if (w.step_count() == 117) stop = 2;
     };
-    const io::DemCheckpointRunResult r = io::run_dem_with_checkpoints(*world, out, plan, ck, cb);
+    const driver::DemCheckpointRunResult r = driver::run_dem_with_checkpoints(*world, out, plan, ck, cb);
     CHECK(r.interrupted);
     CHECK(r.checkpoints_written == 1);
     stopped_at = r.last_checkpoint_step;
     CHECK(stopped_at > 117);
     CHECK(stopped_at < 300);
   }
-  CHECK_FALSE(fs::exists(d / "stopped" / "dem.h5"));
+  {
+    // the outputs up to the stop are published, marked as such
+    H5::H5File f((d / "stopped" / "dem.h5").string(), H5F_ACC_RDONLY);
+    CHECK(io::read_string_attribute(f, "status") == "interrupted");
+    CHECK(dataset(f, "/timeseries/step").back() <= static_cast<double>(stopped_at));
+  }
   const Run rest = run_cli("dem scene.toml --restart stopped/checkpoint.h5 --threads 1", d);
   INFO(rest.out << rest.err);
   REQUIRE(rest.status == 0);
   CHECK(has(rest.out, "restart from stopped/checkpoint.h5: step " + std::to_string(stopped_at)));
-  require_same_outputs(d / "whole", d / "stopped");
+  require_same_outputs(d / "whole", d / "stopped", 31, 7);
 }
 
 TEST_CASE("SIGINT stops thixodem dem with a checkpoint and exit status 130") {
@@ -466,7 +404,11 @@ TEST_CASE("SIGINT stops thixodem dem with a checkpoint and exit status 130") {
   CHECK(r.status == 130);
   CHECK(has(r.err, "thixodem: interrupted (signal 2) at step "));
   CHECK(has(r.err, "continue with: thixodem dem scene.toml --restart run/checkpoint.h5"));
-  CHECK_FALSE(fs::exists(d / "run" / "dem.h5"));  // the results come complete from the restart
+  {
+    // what the run had reached is published (the restart completes it)
+    H5::H5File f((d / "run" / "dem.h5").string(), H5F_ACC_RDONLY);
+    CHECK(io::read_string_attribute(f, "status") == "interrupted");
+  }
   const io::DemCheckpoint ck = io::read_dem_checkpoint(d / "run" / "checkpoint.h5");
   CHECK(ck.world.step > 0);
   CHECK(has(r.err, "at step " + std::to_string(ck.world.step) + " "));
