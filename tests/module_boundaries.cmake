@@ -1,10 +1,12 @@
 # Fails if a kinetics source includes a dem header or vice versa (data flows one way:
-# scenario -> kinetics / dem -> coupling -> outputs), and if the DEM engine core knows the
+# scenario -> kinetics / dem -> coupling -> outputs), if an engine or io includes the driver
+# (the time loops sit above io's readers and writers), and if the DEM engine core knows the
 # bonds or clumps: inside dem/ only the bond and clump files include the bond and clump
 # headers (the contact pass knows the BondedLaw interface of dem/bonded_law.hpp, the step
 # knows StepExtension), and no dem/ source looks an object's type up with dynamic_cast.
 set(bad "")
-foreach(pair "kinetics;dem" "dem;kinetics" "kinetics;coupling" "dem;coupling" "kinetics;io" "dem;io")
+foreach(pair "kinetics;dem" "dem;kinetics" "kinetics;coupling" "dem;coupling" "kinetics;io" "dem;io"
+             "dem;driver" "kinetics;driver" "io;driver")
   list(GET pair 0 module)
   list(GET pair 1 forbidden)
   file(GLOB_RECURSE srcs ${SOURCE_DIR}/${module}/*.hpp ${SOURCE_DIR}/${module}/*.cpp)
