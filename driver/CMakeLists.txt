@@ -1,12 +1,18 @@
-# driver: the time loops of the lab tests (the B-type viscometer, the flow table) and what they
-# read from a run (steady torques, loop areas).
+# driver: the time loops of a run. It owns when rows, snapshots and checkpoints are written, the
+# stop requests and the fault path; io/ only reads and writes the files. The DEM run of
+# `thixodem dem`, and the coupled macro-step loop of `thixodem run` with its lab tests (the
+# B-type viscometer) and what they read from a run (steady torques, loop areas). Depends on
+# coupling (so on dem and kinetics) and io; dem, kinetics and io never include it
+# (tests/module_boundaries.cmake).
 add_library(thixodem_driver
-  viscometer_analysis.cpp
-  viscometer_sample.cpp
-  coupled_sample.cpp
-  viscometer_run.cpp
-  settle.cpp
-  viscometer_report.cpp
+  dem_run_session.cpp      # DemRunSession: outputs, checkpoints, stop and fault for a loop that steps in chunks
+  dem_run.cpp              # run_dem / run_dem_with_checkpoints (thixodem dem), resume_dem_run
+  settle.cpp               # settling a filled sample until it is at rest
+  coupled_sample.cpp       # the macro step: DEM, shear rate, kinetics, reclassification, stiffness
+  viscometer_analysis.cpp  # protocol, steady torque, loop areas
+  viscometer_sample.cpp    # the viscometer's sample as a DEM world, assembled with bonds and clumps
+  viscometer_run.cpp       # the viscometer test as resumable work units
+  viscometer_report.cpp    # summary.json, the torque table
 )
 target_include_directories(thixodem_driver PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(thixodem_driver PUBLIC thixodem_coupling thixodem_io PRIVATE thixodem_warnings)
+target_link_libraries(thixodem_driver PUBLIC thixodem_coupling thixodem_io thixodem_dem PRIVATE thixodem_warnings)
