@@ -73,13 +73,18 @@ bool meets_target(const kin::WorkPrecisionRow& row) {
 }
 
 int run_bench(const BenchArgs& a) {
+  if (a.out_dir.empty())
+    throw io::InputError("command line", std::nullopt, "--output-dir",
+                         "expected a directory name, got an empty string; leave -o out to write "
+                         "to out/bench-kinetics");
+  // The reference runs at rtol 1e-13; CVODE reports too much accuracy requested below it.
   for (double t : a.rtols)
-    if (!(t > 0.0 && t < 1.0))
+    if (!(t >= 1e-13 && t <= 1e-3))
       throw io::InputError("command line", std::nullopt, "--rtols",
-                           "expected relative tolerances in (0, 1), got " + g17(t));
-  if (!(a.min_seconds >= 0.0 && std::isfinite(a.min_seconds)))
+                           "expected relative tolerances in [1e-13, 1e-3], got " + g17(t));
+  if (!(a.min_seconds >= 0.0 && a.min_seconds <= 60.0))
     throw io::InputError("command line", std::nullopt, "--min-seconds",
-                         "expected a time >= 0 (s), got " + g17(a.min_seconds));
+                         "expected a time in [0, 60] s per measured point, got " + g17(a.min_seconds));
   if (a.series < 1 || a.series > 3)
     throw io::InputError("command line", std::nullopt, "--series",
                          "expected 1, 2 or 3, got " + std::to_string(a.series));

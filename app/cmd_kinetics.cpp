@@ -28,6 +28,7 @@
 #include "kinetics/activation.hpp"
 #include "kinetics/bond_stiffness.hpp"
 #include "kinetics/discrete_classes.hpp"
+#include "kinetics/numerical_domain.hpp"
 #include "kinetics/paper_series.hpp"
 #include "kinetics/population_ode.hpp"
 #include "kinetics/rates.hpp"
@@ -118,10 +119,15 @@ std::string activation_line(const kin::ActivationReport& a) {
 struct RunArgs {
   std::string scenario;
   std::string out_dir;
+  bool out_dir_given = false;  // -o was on the command line (an empty value is an error)
   bool quiet = false;
 };
 
 int run_scenario(const RunArgs& args) {
+  if (args.out_dir_given && args.out_dir.empty())
+    throw io::InputError("command line", std::nullopt, "--output-dir",
+                         "expected a directory name, got an empty string; leave -o out to write "
+                         "to out/<scenario name>");
   const fs::path file = args.scenario.empty() ? find_default_scene() : fs::path(args.scenario);
   const io::KineticsScenario sc = io::read_kinetics_scenario(file);
   check_parameters(sc.parameters, sc.source_name);
@@ -197,6 +203,8 @@ int run_scenario(const RunArgs& args) {
               "%ld negative clamps",
               st.steps, st.rhs_evals, st.jac_evals, st.reinits, st.negative_clamps);
   if (st.negative_clamps > 0) std::printf(" (largest %.3g)", st.max_negative_clamped);
+  std::printf(", largest sum correction %.3g", st.max_sum_correction);
+  if (st.solver_warnings > 0) std::printf(", %ld CVODE warnings", st.solver_warnings);
   std::printf("\nwrote %s\n      %s\n", paths[0].string().c_str(), paths[1].string().c_str());
   return 0;
 }
@@ -219,11 +227,25 @@ void require(bool ok, const std::string& option, const std::string& expected, do
 }
 
 int run_point(const PointArgs& a) {
+  namespace dom = kin::domain;
+  const double t_max = dom::max_time_after_mixing_s;
   require(a.series >= 1 && a.series <= 3, "--series", "1, 2 or 3", a.series);
-  require(std::isfinite(a.t0_min) && a.t0_min >= 0.0, "--t0-min", "a rest time >= 0 (min)", a.t0_min);
-  require(std::isfinite(a.tstar_s) && a.tstar_s >= 0.0, "--tstar-s", "a shearing time >= 0 (s)", a.tstar_s);
-  require(std::isfinite(a.shear_rate_per_s) && a.shear_rate_per_s >= 0.0, "--shear-rate",
-          "a shear rate >= 0 (1/s)", a.shear_rate_per_s);
+  require(std::isfinite(a.t0_min) && a.t0_min >= 0.0 && 60.0 * a.t0_min <= t_max, "--t0-min",
+          "a rest time in [0, " + fmt_num(t_max / 60.0, 6, 'g') +
+              "] min (the verified numerical domain: " + fmt_num(t_max, 6, 'g') +
+              " s after mixing)",
+          a.t0_min);
+  require(std::isfinite(a.tstar_s) && a.tstar_s >= 0.0 && 60.0 * a.t0_min + a.tstar_s <= t_max,
+          "--tstar-s",
+          "a shearing time >= 0 s that ends within " + fmt_num(t_max, 6, 'g') +
+              " s after mixing (t0 + t*; the verified numerical domain)",
+          a.tstar_s);
+  require(std::isfinite(a.shear_rate_per_s) && a.shear_rate_per_s >= 0.0 &&
+              a.shear_rate_per_s <= dom::max_shear_rate_per_s,
+          "--shear-rate",
+          "a shear rate in [0, " + fmt_num(dom::max_shear_rate_per_s, 6, 'g') +
+              "] 1/s (the verified numerical domain)",
+          a.shear_rate_per_s);
   kin::KineticParameters p = kin::paper_series(a.series);
   if (a.T_C) {
     require(std::isfinite(*a.T_C) && *a.T_C > 0.0 && *a.T_C < 100.0, "--T-C",
@@ -234,6 +256,15 @@ int run_point(const PointArgs& a) {
   check_parameters(p, "command line");
 
   const kin::StatePoint sp = kin::state_point(p, 60.0 * a.t0_min, a.tstar_s, a.shear_rate_per_s);
+  // No non-finite number in an answer that exits 0 (the library refuses to produce one).
+  for (const double v : {sp.rest.x_h, sp.rest.x_d, sp.rest.x_f, sp.eq12_exact.x_fa,
+                         sp.eq12_printed.x_fa, sp.eq10.x_fa, sp.ode_refloc.x_f, sp.ode_refloc.x_d,
+                         sp.ode_refloc.x_h, sp.ode_norefloc.x_f, sp.ode_norefloc.x_d,
+                         sp.ode_norefloc.x_h, sp.k.k_nt_N_per_m, sp.k.k_st_N_per_m})
+    if (!std::isfinite(v))
+      throw std::runtime_error("kinetics point: a result is not finite (t0 = " +
+                               fmt_num(a.t0_min, 6, 'g') + " min, t* = " + fmt_num(a.tstar_s, 6, 'g') +
+                               " s, shear rate " + fmt_num(a.shear_rate_per_s, 6, 'g') + " 1/s)");
 
   if (a.json) {
     nlohmann::ordered_json j;
@@ -310,8 +341,9 @@ void add_kinetics_command(CLI::App& root, int& exit_code) {
   kin_cmd->add_option("scenario", run_args->scenario,
                       "scenario file (TOML, docs/SCENARIO.md); default: the bundled "
                       "scenes/default.toml (series 1, 5 min rest, viscometer protocol)");
-  kin_cmd->add_option("-o,--output-dir", run_args->out_dir,
-                      "directory for kinetics.csv and kinetics.h5 (default: out/<scenario name>)");
+  CLI::Option* out_opt =
+      kin_cmd->add_option("-o,--output-dir", run_args->out_dir,
+                          "directory for kinetics.csv and kinetics.h5 (default: out/<scenario name>)");
   kin_cmd->add_flag("-q,--quiet", run_args->quiet, "write the files, print nothing");
   kin_cmd->require_subcommand(0, 1);
 
@@ -331,8 +363,9 @@ void add_kinetics_command(CLI::App& root, int& exit_code) {
   point->add_flag("--json", pa->json, "print one JSON object (keys: docs/CLI.md)");
 
   point->callback([pa, &exit_code] { exit_code = run_point(*pa); });
-  kin_cmd->callback([run_args, point, &exit_code] {
+  kin_cmd->callback([run_args, point, out_opt, &exit_code] {
     if (point->parsed()) return;
+    run_args->out_dir_given = out_opt->count() > 0;
     exit_code = run_scenario(*run_args);
   });
 }

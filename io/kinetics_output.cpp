@@ -2,7 +2,9 @@
 
 #include <H5Cpp.h>
 
+#include <cmath>
 #include <fstream>
+#include <string>
 #include <stdexcept>
 
 #include "io/atomic_file.hpp"
@@ -105,7 +107,16 @@ std::vector<std::filesystem::path> write_kinetics_outputs(const std::filesystem:
                                                           const KineticsRunInfo& info) {
   const auto csv = dir / "kinetics.csv";
   const auto h5 = dir / "kinetics.h5";
-  const std::string text = to_csv(kinetics_table(series));
+  const Table table = kinetics_table(series);
+  // No non-finite number reaches a result file (the integrator refuses to produce one; this is
+  // the last line): nothing is written then.
+  for (std::size_t c = 0; c < table.names.size(); ++c)
+    for (std::size_t r = 0; r < table.columns[c].size(); ++r)
+      if (!std::isfinite(table.columns[c][r]))
+        throw std::runtime_error("kinetics output: " + table.names[c] + " in row " +
+                                 std::to_string(r + 1) + " is not finite; nothing written to " +
+                                 dir.string());
+  const std::string text = to_csv(table);
   std::filesystem::create_directories(dir);
   // Nested: the HDF5 file is completed and renamed inside the CSV's write, so a failure in
   // either removes both temporaries and leaves no result file of this run.

@@ -4,10 +4,13 @@
 #include <cmath>
 #include <cstdio>
 #include <numbers>
+#include <system_error>
 
 #include "io/input_error.hpp"
 #include "io/toml_reader.hpp"
+#include "kinetics/numerical_domain.hpp"
 #include "kinetics/paper_series.hpp"
+#include "kinetics/rates.hpp"
 
 namespace thixodem::io {
 namespace {
@@ -16,6 +19,22 @@ using kinetics::KineticParameters;
 using kinetics::MixDesign;
 using kinetics::Segment;
 using kinetics::UnitReading;
+namespace dom = kinetics::domain;
+
+// "%g" of x (messages).
+std::string g(double x) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", x);
+  return buf;
+}
+
+// A closed range [lo, hi] with its description, e.g. "a viscosity in [1e-06, 1000] Pa·s".
+NumberRange closed_range(double lo, double hi, const std::string& noun, const std::string& unit) {
+  return NumberRange::closed(lo, hi).described_as(noun + " in [" + g(lo) + ", " + g(hi) + "]" + unit);
+}
+NumberRange open_closed_range(double lo, double hi, const std::string& noun, const std::string& unit) {
+  return NumberRange{lo, false, hi, true, noun + " in (" + g(lo) + ", " + g(hi) + "]" + unit};
+}
 
 // Temperatures: the hydration law uses 273 + T (°C) and the Brownian term kT; water must be
 // liquid, so the admissible range is above freezing and below boiling.
@@ -36,14 +55,16 @@ void read_mix(TableReader& t, MixDesign& mix, bool have_defaults) {
   const auto frac = NumberRange::fraction().described_as("a mass fraction in [0, 1] (9 % -> 0.09)");
   const auto pos_frac =
       NumberRange{0.0, false, 1.0, true, "a mass fraction in (0, 1] (9 % -> 0.09)"};
+  const auto blaine =
+      open_closed_range(0.0, dom::max_blaine_m2_per_kg, "a specific surface", " m^2/kg");
   if (have_defaults) {
     mix.P_C3A = t.number_or("P_C3A", mix.P_C3A, pos_frac);
     mix.P_C4AF = t.number_or("P_C4AF", mix.P_C4AF, pos_frac);
-    mix.B_m2_per_kg = t.number_or("B_m2_per_kg", mix.B_m2_per_kg, NumberRange::positive());
+    mix.B_m2_per_kg = t.number_or("B_m2_per_kg", mix.B_m2_per_kg, blaine);
   } else {
     mix.P_C3A = t.number("P_C3A", pos_frac);
     mix.P_C4AF = t.number("P_C4AF", pos_frac);
-    mix.B_m2_per_kg = t.number("B_m2_per_kg", NumberRange::positive());
+    mix.B_m2_per_kg = t.number("B_m2_per_kg", blaine);
   }
   mix.P_FA = t.number_or("P_FA", mix.P_FA, frac);
   mix.P_FA_CaO = t.number_or("P_FA_CaO", mix.P_FA_CaO, frac);
@@ -58,16 +79,19 @@ void read_mix(TableReader& t, MixDesign& mix, bool have_defaults) {
 // required and only the documented conventions have defaults (N_d0 = N, cos θ_cm0 = 1).
 void read_mortar(TableReader& m, KineticParameters& p, bool from_series) {
   reject_top_level_keys(m);
-  const auto pos = NumberRange::positive();
-  const auto nonneg = NumberRange::non_negative();
   auto req_or = [&](std::string_view key, double current, const NumberRange& r) {
     return from_series ? m.number_or(key, current, r) : m.number(key, r);
   };
   p.name = m.string_or("name", p.name.empty() ? std::string("custom mortar") : p.name);
-  if (auto E = m.optional_number("E_J_per_mol", pos)) p.E_J_per_mol = *E;
-  p.t_i_min = req_or("t_i_min", p.t_i_min, pos);
+  if (auto E = m.optional_number(
+          "E_J_per_mol", open_closed_range(0.0, dom::max_E_J_per_mol, "an activation energy", " J/mol")))
+    p.E_J_per_mol = *E;
+  p.t_i_min = req_or("t_i_min", p.t_i_min,
+                     closed_range(dom::min_t_i_min, dom::max_t_i_min, "an initial setting time", " min"));
   p.T_C = req_or("T_C", p.T_C, temperature_range);
-  p.N = req_or("N", p.N, pos.described_as("a number of particles > 0 (a concentration, m^-3)"));
+  p.N = req_or("N", p.N,
+               open_closed_range(0.0, dom::max_N_per_m3,
+                                 "a number of particles (a concentration)", " m^-3"));
   // N_d0: dispersed particles when the rest starts; = N right after mixing (text after Eq 3).
   // With a series, an overridden N carries N_d0 along unless N_d0 is given too.
   const bool N_given = from_series && m.has("N");
@@ -80,15 +104,18 @@ void read_mortar(TableReader& m, KineticParameters& p, bool from_series) {
     p.N_d0 = p.N;
   }
   if (p.N_d0 > p.N) m.fail("N", "expected N >= N_d0 (" + std::to_string(p.N_d0) + ")");
-  p.eta_Pa_s = req_or("eta_Pa_s", p.eta_Pa_s, pos.described_as("a viscosity > 0 (Pa·s)"));
-  p.kappa = req_or("kappa", p.kappa, nonneg.described_as("a number >= 0 (kappa = lambda/A_cm, same length unit)"));
-  p.cos_theta_cm0 =
-      m.number_or("cos_theta_cm0", from_series ? p.cos_theta_cm0 : 1.0,
-                  NumberRange{0.0, false, 1.0, true, "a cosine in (0, 1]"});
-  p.k_n0_N_per_m = req_or("k_n0_N_per_m", p.k_n0_N_per_m, nonneg);
-  p.k_s0_N_per_m = req_or("k_s0_N_per_m", p.k_s0_N_per_m, nonneg);
-  p.dk_n_N_per_m = req_or("dk_n_N_per_m", p.dk_n_N_per_m, nonneg);
-  p.dk_s_N_per_m = req_or("dk_s_N_per_m", p.dk_s_N_per_m, nonneg);
+  p.eta_Pa_s = req_or("eta_Pa_s", p.eta_Pa_s,
+                      closed_range(dom::min_eta_Pa_s, dom::max_eta_Pa_s, "a viscosity", " Pa·s"));
+  p.kappa = req_or("kappa", p.kappa,
+                   closed_range(0.0, dom::max_kappa, "a number",
+                                " (kappa = lambda/A_cm, same length unit)"));
+  p.cos_theta_cm0 = m.number_or("cos_theta_cm0", from_series ? p.cos_theta_cm0 : 1.0,
+                                closed_range(dom::min_cos_theta_cm0, 1.0, "a cosine", ""));
+  const auto stiffness = closed_range(0.0, dom::max_stiffness_N_per_m, "a stiffness", " N/m");
+  p.k_n0_N_per_m = req_or("k_n0_N_per_m", p.k_n0_N_per_m, stiffness);
+  p.k_s0_N_per_m = req_or("k_s0_N_per_m", p.k_s0_N_per_m, stiffness);
+  p.dk_n_N_per_m = req_or("dk_n_N_per_m", p.dk_n_N_per_m, stiffness);
+  p.dk_s_N_per_m = req_or("dk_s_N_per_m", p.dk_s_N_per_m, stiffness);
   if (auto mix = m.optional_table("mix")) {
     MixDesign d = p.mix.value_or(MixDesign{});
     read_mix(*mix, d, from_series && p.mix.has_value());
@@ -98,17 +125,39 @@ void read_mortar(TableReader& m, KineticParameters& p, bool from_series) {
     throw InputError(m.file(), m.line(), m.key_path("E_J_per_mol"),
                      "missing required key in [mortar]; expected an activation energy > 0 (J/mol) "
                      "or a [mortar.mix] table to compute it with Eq 2");
+  // Values valid one by one but not together: the derived rates (Brownian aN from N, eta_Pa_s
+  // and T_C; hydration beta from t_i_min, E and T_C) and Eq 2's E, named by the key to change.
+  if (const auto problems = kinetics::parameter_problems(p); !problems.empty()) {
+    const std::string& first = problems.front();
+    const auto colon = first.find(": ");
+    const std::string key = colon == std::string::npos ? std::string() : first.substr(0, colon);
+    const std::string what = colon == std::string::npos ? first : first.substr(colon + 2);
+    m.fail(key, "expected values whose rates are in the verified numerical domain: " + what);
+  }
   m.finish();
 }
 
-Segment read_segment(TableReader& s, std::vector<std::string>& assumptions) {
+// t: the time after mixing where this segment starts (s); kappa_over_cos: κ/cos θ_cm0 of the
+// mortar, for the shear rate's c = κ γ̇ / cos θ_cm0.
+Segment read_segment(TableReader& s, std::vector<std::string>& assumptions, double t,
+                     double kappa_over_cos) {
   Segment seg;
-  const auto pos = NumberRange::positive().described_as("a duration > 0");
   const std::string dkey = s.exactly_one_of({"duration_s", "duration_min"});
-  seg.duration_s = dkey == "duration_s" ? s.number("duration_s", pos)
-                                        : 60.0 * s.number("duration_min", pos);
-  const auto rate = NumberRange::non_negative().described_as("a shear rate >= 0 (1/s)");
-  const auto rpm = NumberRange::non_negative().described_as("a rotor speed >= 0 (rpm)");
+  seg.duration_s =
+      dkey == "duration_s"
+          ? s.number("duration_s", closed_range(dom::min_segment_duration_s,
+                                                dom::max_time_after_mixing_s, "a duration", " s"))
+          : 60.0 * s.number("duration_min",
+                            closed_range(dom::min_segment_duration_s / 60.0,
+                                         dom::max_time_after_mixing_s / 60.0, "a duration", " min"));
+  if (!(t + seg.duration_s <= dom::max_time_after_mixing_s))
+    s.fail(dkey, "expected a schedule within " + g(dom::max_time_after_mixing_s) +
+                     " s after mixing (the verified numerical domain); this segment would end at " +
+                     g(t + seg.duration_s) + " s");
+  const auto rate = closed_range(0.0, dom::max_shear_rate_per_s, "a shear rate", " 1/s");
+  const double max_rpm = dom::max_shear_rate_per_s / shear_rate_from_rpm(1.0);
+  const auto rpm = closed_range(0.0, max_rpm, "a rotor speed", " rpm (a shear rate up to " +
+                                                                g(dom::max_shear_rate_per_s) + " 1/s)");
   const auto start_key = s.which_of({"shear_rate_per_s", "rotor_rpm"});
   const auto end_key = s.which_of({"shear_rate_end_per_s", "rotor_rpm_end"});
   std::string label_default;
@@ -145,9 +194,48 @@ Segment read_segment(TableReader& s, std::vector<std::string>& assumptions) {
     label_default = buf;
     if (end_key) label_default += " ramp";
   }
+  // c = κ γ̇ / cos θ_cm0 beyond the verified domain: named at the larger end of a ramp.
+  for (const auto& [key, value] : {std::pair{start_key, seg.shear_rate_start_per_s},
+                                   std::pair{end_key, seg.shear_rate_end_per_s}}) {
+    const double c = kappa_over_cos * value;
+    if (key && !(c <= dom::max_shear_c_per_s))
+      s.fail(*key, "expected a shear rate whose deflocculation rate c = kappa * shear_rate / "
+                   "cos_theta_cm0 is at most " + g(dom::max_shear_c_per_s) +
+                   " 1/s (the verified numerical domain: every floc broken within " +
+                   g(1.0 / dom::max_shear_c_per_s) + " s); " + g(value) + " 1/s gives c = " +
+                   g(c) + " 1/s with kappa/cos_theta_cm0 = " + g(kappa_over_cos) +
+                   "; lower the shear rate (at most " + g(dom::max_shear_c_per_s / kappa_over_cos) +
+                   " 1/s for this mortar) or kappa");
+  }
   seg.label = s.string_or("label", label_default);
   s.finish();
   return seg;
+}
+
+// The number of output rows (kinetics_output_times) and their memory, estimated before any is
+// made: a row every interval_s would otherwise grow without bound (duration_min = 1e300) or end
+// in bad_alloc (interval_s = 1e-6 over hours).
+void check_output_rows(const KineticsScenario& sc, TableReader& where) {
+  double rows = 1.0 + static_cast<double>(sc.output.times_s.size());
+  for (const auto& seg : sc.schedule.segments)
+    rows += sc.output.interval_s ? std::ceil(seg.duration_s / *sc.output.interval_s) : 1.0;
+  if (rows <= dom::max_output_rows) return;
+  const double gb = rows * dom::bytes_per_output_row / 1e9;
+  const std::string problem =
+      "expected at most " + g(dom::max_output_rows) + " output rows (about " +
+      g(dom::max_output_rows * dom::bytes_per_output_row / 1e9) + " GB in memory and on disk); "
+      "this scenario would make " + g(rows) + " rows (about " + g(gb) + " GB)";
+  // Rows without any interval: the start, one per segment end and the extra times.
+  const double base = 1.0 + static_cast<double>(sc.schedule.segments.size()) +
+                      static_cast<double>(sc.output.times_s.size());
+  if (sc.output.interval_s && base < dom::max_output_rows) {
+    const double total = sc.schedule.t_end_s() - sc.schedule.t_start_s;
+    where.fail("interval_s",
+               problem + "; use interval_s >= " + g(total / (dom::max_output_rows - base)) + " s");
+  }
+  if (!sc.output.times_s.empty() && static_cast<double>(sc.schedule.segments.size()) + 1.0 < dom::max_output_rows)
+    where.fail(where.has("times_s") ? "times_s" : "times_min", problem);
+  where.fail("schedule", problem + " (one per [[schedule]] entry)");
 }
 
 }  // namespace
@@ -191,26 +279,42 @@ KineticsScenario parse_kinetics_scenario(std::string text, std::string source_na
     sc.ode.reflocculate = ode->boolean_or("reflocculate", sc.ode.reflocculate);
     sc.ode.hydration_draw =
         ode->string_or("hydration_draw", sc.ode.hydration_draw, {"flocculated", "proportional"});
-    sc.ode.rtol = ode->number_or("rtol", sc.ode.rtol, NumberRange{0.0, false, 1.0, false, "a relative tolerance in (0, 1)"});
+    sc.ode.rtol = ode->number_or(
+        "rtol", sc.ode.rtol,
+        closed_range(dom::min_rtol, dom::max_rtol, "a relative tolerance", " (the verified numerical domain)"));
     sc.ode.closed_form_rests = ode->boolean_or("closed_form_rests", sc.ode.closed_form_rests);
     sc.ode.closed_form_shear = ode->boolean_or("closed_form_shear", sc.ode.closed_form_shear);
-    sc.ode.atol = ode->number_or("atol", sc.ode.atol, NumberRange{0.0, false, 1.0, false, "an absolute tolerance in (0, 1) (on fractions N_x/N)"});
+    sc.ode.atol = ode->number_or(
+        "atol", sc.ode.atol,
+        closed_range(dom::min_atol, dom::max_atol, "an absolute tolerance",
+                     " on fractions N_x/N (the verified numerical domain; audit D8: <= 1e-14)"));
     ode->finish();
   }
 
   // The schedule starts at t_start after mixing (0: right after mixing, N_d = N_d0).
   const auto tkey = root.which_of({"t_start_s", "t_start_min"});
-  const auto nonneg_t = NumberRange::non_negative().described_as("a time >= 0 after mixing");
-  if (tkey == "t_start_s") sc.schedule.t_start_s = root.number("t_start_s", nonneg_t);
-  if (tkey == "t_start_min") sc.schedule.t_start_s = 60.0 * root.number("t_start_min", nonneg_t);
+  if (tkey == "t_start_s")
+    sc.schedule.t_start_s = root.number(
+        "t_start_s", closed_range(0.0, dom::max_time_after_mixing_s, "a time after mixing", " s"));
+  if (tkey == "t_start_min")
+    sc.schedule.t_start_s =
+        60.0 * root.number("t_start_min", closed_range(0.0, dom::max_time_after_mixing_s / 60.0,
+                                                       "a time after mixing", " min"));
 
   auto segments = root.tables("schedule");
-  for (std::size_t i = 0; i < segments.size(); ++i)
-    sc.schedule.segments.push_back(read_segment(segments[i], sc.assumptions));
+  const double kappa_over_cos = sc.parameters.kappa / sc.parameters.cos_theta_cm0;
+  double t_segment = sc.schedule.t_start_s;
+  for (std::size_t i = 0; i < segments.size(); ++i) {
+    sc.schedule.segments.push_back(
+        read_segment(segments[i], sc.assumptions, t_segment, kappa_over_cos));
+    t_segment += sc.schedule.segments.back().duration_s;
+  }
 
   if (auto out = root.optional_table("output")) {
     reject_top_level_keys(*out);
-    if (auto iv = out->optional_number("interval_s", NumberRange::positive().described_as("an interval > 0 (s)")))
+    if (auto iv = out->optional_number(
+            "interval_s", closed_range(dom::min_segment_duration_s, dom::max_time_after_mixing_s,
+                                       "an interval", " s")))
       sc.output.interval_s = *iv;
     const double t_end = sc.schedule.t_end_s();
     char span[128];
@@ -228,13 +332,26 @@ KineticsScenario parse_kinetics_scenario(std::string text, std::string source_na
         "N_star", sc.output.N_star,
         NumberRange{1.0, true, 2147483647.0, true,
                     "a number of discrete particles, an integer in [1, 2147483647]"});
+    check_output_rows(sc, *out);
     out->finish();
+  } else {
+    check_output_rows(sc, root);
   }
   root.finish();
   return sc;
 }
 
 KineticsScenario read_kinetics_scenario(const std::filesystem::path& file) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(file, ec)) {
+    std::string found;
+    for (const auto& e : std::filesystem::directory_iterator(file, ec))
+      if (e.path().extension() == ".toml") found += (found.empty() ? "" : ", ") + e.path().filename().string();
+    throw InputError(file.string(), std::nullopt, "",
+                     "is a directory, not a scenario file; give a TOML scenario file (docs/SCENARIO.md)" +
+                         (found.empty() ? std::string(", e.g. scenes/default.toml")
+                                        : "; this directory holds " + found));
+  }
   const TomlDocument doc = TomlDocument::from_file(file);
   return parse_kinetics_scenario(doc.text(), doc.source_name());
 }

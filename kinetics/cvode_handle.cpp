@@ -5,15 +5,50 @@
 #include <sunlinsol/sunlinsol_dense.h>
 #include <sunmatrix/sunmatrix_dense.h>
 
+#include <cstdio>
+#include <cstdlib>
 #include <stdexcept>
 #include <string>
 
 namespace thixodem::kinetics::detail {
 
-void check_cvode(int flag, const char* call) {
-  if (flag < 0)
-    throw std::runtime_error(std::string("CVODE: ") + call + " failed: " +
-                             CVodeGetReturnFlagName(flag) + " (" + std::to_string(flag) + ")");
+void check_cvode(int flag, const char* call, const char* detail) {
+  if (flag >= 0) return;
+  // CVodeGetReturnFlagName returns a malloc'ed copy.
+  char* name = CVodeGetReturnFlagName(flag);
+  std::string what = std::string("CVODE: ") + call + " failed: " + (name ? name : "?") + " (" +
+                     std::to_string(flag) + ")";
+  std::free(name);
+  if (detail != nullptr && detail[0] != '\0') what += std::string(": ") + detail;
+  throw std::runtime_error(what);
+}
+
+namespace {
+#if SUNDIALS_VERSION_MAJOR < 7
+void cvode_message(int error_code, const char* /*module*/, const char* function, char* msg,
+                   void* handle) {
+  static_cast<CvodeHandle*>(handle)->record_message(error_code, function, msg);
+}
+#endif
+}  // namespace
+
+void CvodeHandle::record_message(int error_code, const char* function, const char* message) {
+  if (error_code == CV_WARNING) {
+    ++warnings_;
+    return;
+  }
+  // One line: CVODE's texts carry line breaks and runs of blanks.
+  std::snprintf(last_error_, sizeof last_error_, "%s: %s", function ? function : "CVODE",
+                message ? message : "");
+  char* out = last_error_;
+  bool blank = false;
+  for (const char* in = last_error_; *in != '\0'; ++in) {
+    const bool space = *in == ' ' || *in == '\n' || *in == '\t';
+    if (space && blank) continue;
+    *out++ = space ? ' ' : *in;
+    blank = space;
+  }
+  *out = '\0';
 }
 
 void check_created(const void* p, const char* call) {
@@ -42,6 +77,9 @@ CvodeHandle::CvodeHandle(int dim, CVRhsFn rhs, CVLsJacFn jac, void* user_data) :
     check_cvode(CVodeInit(mem_, rhs_, 0.0, y_), "CVodeInit");
     initialised_ = true;
     check_cvode(CVodeSetUserData(mem_, user_data), "CVodeSetUserData");
+#if SUNDIALS_VERSION_MAJOR < 7
+    check_cvode(CVodeSetErrHandlerFn(mem_, cvode_message, this), "CVodeSetErrHandlerFn");
+#endif
     check_cvode(CVodeSetLinearSolver(mem_, LS_, A_), "CVodeSetLinearSolver");
     check_cvode(CVodeSetJacFn(mem_, jac), "CVodeSetJacFn");
     configure(1e-8, 1e-14, 100000, 5);
@@ -73,8 +111,10 @@ void CvodeHandle::configure(double rtol, double atol, long max_steps, int max_or
 }
 
 void CvodeHandle::restart(double t0, double t_stop) {
-  check_cvode(CVodeReInit(mem_, t0, y_), "CVodeReInit");
-  check_cvode(CVodeSetStopTime(mem_, t_stop), "CVodeSetStopTime");
+  last_error_[0] = '\0';
+  warnings_ = 0;
+  check_cvode(CVodeReInit(mem_, t0, y_), "CVodeReInit", last_error_);
+  check_cvode(CVodeSetStopTime(mem_, t_stop), "CVodeSetStopTime", last_error_);
   t_stop_ = t_stop;
   stepped_ = false;
 }
@@ -88,10 +128,10 @@ double CvodeHandle::advance(double tout) {
   // a run's segment ends are bit-identical with and without outputs inside the segments).
   sunrealtype t = 0.0;
   if (!stepped_) {
-    check_cvode(CVode(mem_, t_stop_, y_, &t, CV_ONE_STEP), "CVode");
+    check_cvode(CVode(mem_, t_stop_, y_, &t, CV_ONE_STEP), "CVode", last_error_);
     stepped_ = true;
   }
-  check_cvode(CVode(mem_, tout, y_, &t, CV_NORMAL), "CVode");
+  check_cvode(CVode(mem_, tout, y_, &t, CV_NORMAL), "CVode", last_error_);
   return t;
 }
 
@@ -105,6 +145,7 @@ CvodeCounters CvodeHandle::counters() const {
               "CVodeGetNumNonlinSolvConvFails");
   check_cvode(CVodeGetNumLinSolvSetups(mem_, &c.lin_setups), "CVodeGetNumLinSolvSetups");
   check_cvode(CVodeGetNumJacEvals(mem_, &c.jac_evals), "CVodeGetNumJacEvals");
+  c.warnings = warnings_;
   return c;
 }
 

@@ -12,14 +12,16 @@
 
 namespace thixodem::kinetics::detail {
 
-// Throws when flag < 0 (CVODE error codes are negative; warnings are > 0).
-void check_cvode(int flag, const char* call);
+// Throws when flag < 0 (CVODE error codes are negative; warnings are > 0); `detail`, when not
+// empty, is CVODE's own message and is appended.
+void check_cvode(int flag, const char* call, const char* detail = nullptr);
 // Throws when a SUNDIALS constructor returned nullptr.
 void check_created(const void* p, const char* call);
 
 struct CvodeCounters {
   long steps = 0, rhs_evals = 0, err_test_fails = 0, nonlin_iters = 0, nonlin_conv_fails = 0,
        lin_setups = 0, jac_evals = 0;
+  long warnings = 0;  // CVODE warnings (e.g. "t + h = t") since the last restart
 };
 
 class CvodeHandle {
@@ -39,6 +41,9 @@ class CvodeHandle {
   double advance(double tout);
   // CVODE's counters since the last restart.
   CvodeCounters counters() const;
+  // CVODE's messages go here instead of stderr (SUNDIALS 6: CVodeSetErrHandlerFn): an error's
+  // text is appended to the std::runtime_error thrown for it, warnings are counted.
+  void record_message(int error_code, const char* function, const char* message);
 
  private:
   void release();
@@ -51,6 +56,8 @@ class CvodeHandle {
   CVRhsFn rhs_;
   double t_stop_ = 0.0;   // of the current restart
   bool stepped_ = false;  // a step was taken since the last restart
+  char last_error_[400] = {};  // CVODE's last error message (no allocation when it comes)
+  long warnings_ = 0;
 };
 
 }  // namespace thixodem::kinetics::detail

@@ -130,7 +130,7 @@ const char* gsl_method_name(GslMethod m) {
 PopulationResult integrate_population_gsl(const Rates& rates, const Schedule& schedule,
                                           const PopulationOptions& options, GslMethod method,
                                           std::span<const double> output_times_s) {
-  detail::validate_schedule(schedule, output_times_s);
+  detail::validate_schedule(schedule, output_times_s, rates.kappa_over_cos);
   const std::vector<double> outputs = detail::sorted_outputs(output_times_s);
   GslErrorHandlerOff handler_off;
 

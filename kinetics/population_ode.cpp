@@ -3,6 +3,7 @@
 #include <sundials/sundials_nvector.h>
 #include <sunmatrix/sunmatrix_dense.h>
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -10,6 +11,7 @@
 #include <string>
 
 #include "kinetics/cvode_handle.hpp"
+#include "kinetics/numerical_domain.hpp"
 #include "kinetics/rest_segment.hpp"
 #include "kinetics/rest_state.hpp"
 #include "kinetics/schedule_walk.hpp"
@@ -61,8 +63,28 @@ std::string num(double x, int digits = 0) {
   return std::string(buf, end);
 }
 
+// The rates inside the numerical domain (numerical_domain.hpp).
+void check_rates(const Rates& r) {
+  namespace dom = domain;
+  const struct {
+    const char* key;
+    double value, max;
+    const char* unit;
+  } rates[] = {{"aN_per_s", r.aN_per_s, dom::max_brownian_rate_per_s, " 1/s"},
+               {"beta_per_s", r.beta_per_s, dom::max_hydration_rate_per_s, " 1/s"},
+               {"kappa_over_cos", r.kappa_over_cos, dom::max_kappa / dom::min_cos_theta_cm0, ""}};
+  for (const auto& k : rates)
+    if (!(std::isfinite(k.value) && k.value >= 0.0 && k.value <= k.max))
+      throw std::invalid_argument(std::string("rates ") + k.key + ": must be in [0, " +
+                                  num(k.max, 6) + "]" + k.unit +
+                                  ", the verified numerical domain (got " + num(k.value, 6) + ")");
+  if (!(std::isfinite(r.x_d0) && r.x_d0 >= 0.0 && r.x_d0 <= 1.0))
+    throw std::invalid_argument("rates x_d0: must be a fraction in [0, 1] (got " + num(r.x_d0, 6) + ")");
+}
+
 void add(PopulationStats& s, const detail::CvodeCounters& c) {
   s.steps += c.steps;
+  s.solver_warnings += c.warnings;
   s.err_test_fails += c.err_test_fails;
   s.nonlin_iters += c.nonlin_iters;
   s.nonlin_conv_fails += c.nonlin_conv_fails;
@@ -127,6 +149,7 @@ struct PopulationIntegrator::Impl {
 
   void apply() {
     check_options(options);
+    check_rates(rates);
     data.beta_per_s = rates.beta_per_s;
     data.aN_per_s = rates.aN_per_s;
     data.kappa_over_cos = rates.kappa_over_cos;
@@ -189,16 +212,51 @@ struct PopulationIntegrator::Impl {
         case Mode::integrated: cvode.advance(tout - t_segment); break;
       }
     };
-    detail::walk_schedule(schedule, outputs_sorted, y, stats, data, restart, advance, sink);
+    try {
+      detail::walk_schedule(schedule, outputs_sorted, y, stats, data, restart, advance, sink);
+    } catch (const std::runtime_error& e) {
+      set_segment(data, nullptr, 0.0);
+      throw std::runtime_error(failure_context(schedule, t_segment, mode == Mode::integrated) +
+                               e.what());
+    }
     if (started) add(stats, cvode.counters());
     stats.rhs_evals = data.rhs_evals;
     stats.jac_evals = data.jac_evals;
     set_segment(data, nullptr, 0.0);
   }
 
+  // Where a numerical failure happened and which inputs set the numerics there (built only
+  // on failure). t_segment: the start of the segment being solved.
+  std::string failure_context(const Schedule& schedule, double t_segment, bool by_cvode) const {
+    std::size_t k = 0;
+    double t = schedule.t_start_s;
+    while (k + 1 < schedule.segments.size() && t + schedule.segments[k].duration_s <= t_segment) {
+      t += schedule.segments[k].duration_s;
+      ++k;
+    }
+    std::string where = "population ODE failed";
+    if (!schedule.segments.empty()) {
+      const Segment& g = schedule.segments[k];
+      const double rate = std::max(g.shear_rate_at(0.0), g.shear_rate_at(g.duration_s));
+      where += " in segment " + std::to_string(k + 1) + " of " +
+               std::to_string(schedule.segments.size()) + " ('" + g.label + "', " + num(t, 6) +
+               " s to " + num(t + g.duration_s, 6) + " s after mixing, shear rate " +
+               num(rate, 6) + " 1/s, c = " + num(rates.c_per_s(rate), 6) + " 1/s)";
+    }
+    where += std::string(" solved by ") + (by_cvode ? "CVODE" : "a closed form") + " with aN = " +
+             num(rates.aN_per_s, 6) + " 1/s, beta = " + num(rates.beta_per_s, 6) +
+             " 1/s, rtol " + num(options.rtol, 3) + ", atol " + num(options.atol, 3) +
+             ". The stiffness comes from aN (N, eta_Pa_s), c (the shear rate, kappa, "
+             "cos_theta_cm0) and beta (t_i_min, T_C); the tolerances of a scenario are verified "
+             "in rtol [" + num(domain::min_rtol, 3) + ", " + num(domain::max_rtol, 3) +
+             "], atol [" + num(domain::min_atol, 3) + ", " + num(domain::max_atol, 3) +
+             "] (docs/KINETICS.md, numerical domain): ";
+    return where;
+  }
+
   PopulationResult run(const Schedule& schedule, const PopulationState* start,
                        std::span<const double> output_times_s) {
-    detail::validate_schedule(schedule, output_times_s);
+    detail::validate_schedule(schedule, output_times_s, rates.kappa_over_cos);
     const std::vector<double> outputs = detail::sorted_outputs(output_times_s);
     PopulationResult result;
     result.samples.reserve(outputs.size() + schedule.segments.size() + 1);
@@ -249,9 +307,20 @@ PopulationStep PopulationIntegrator::advance(const PopulationState& from, double
   if (!(from.t_s + dt_s > from.t_s && std::isfinite(from.t_s + dt_s)))
     throw std::invalid_argument("advance dt_s: " + num(dt_s) + " s does not advance t_s = " +
                                 num(from.t_s) + " s in double precision");
+  if (!(from.t_s + dt_s <= domain::max_time_after_mixing_s))
+    throw std::invalid_argument("advance dt_s: t_s + dt_s = " + num(from.t_s + dt_s, 6) +
+                                " s after mixing, beyond the verified " +
+                                num(domain::max_time_after_mixing_s, 6) + " s");
   if (!(std::isfinite(shear_rate_per_s) && shear_rate_per_s >= 0.0))
     throw std::invalid_argument("advance shear_rate_per_s: must be finite and >= 0 1/s (got " +
                                 num(shear_rate_per_s) + ")");
+  if (!(impl_->rates.c_per_s(shear_rate_per_s) <= domain::max_shear_c_per_s))
+    throw std::invalid_argument(
+        "advance shear_rate_per_s: " + num(shear_rate_per_s, 6) +
+        " 1/s gives c = kappa*shear/cos(theta_cm0) = " +
+        num(impl_->rates.c_per_s(shear_rate_per_s), 6) + " 1/s, above the verified " +
+        num(domain::max_shear_c_per_s, 6) + " 1/s (every floc is broken within " +
+        num(1.0 / domain::max_shear_c_per_s, 6) + " s there)");
   Impl& m = *impl_;
   m.step.t_start_s = from.t_s;
   Segment& g = m.step.segments.front();
@@ -265,7 +334,7 @@ PopulationStep PopulationIntegrator::advance(const PopulationState& from, double
 }
 
 PopulationState PopulationIntegrator::final_state(const Schedule& schedule) {
-  detail::validate_schedule(schedule, {});
+  detail::validate_schedule(schedule, {}, impl_->rates.kappa_over_cos);
   PopulationState last;
   impl_->integrate(schedule, nullptr, {}, [&](const PopulationSample& s) { last = s.state; });
   return last;

@@ -103,6 +103,7 @@ struct PopulationStats {
   long err_test_fails = 0;
   long nonlin_iters = 0;
   long nonlin_conv_fails = 0;
+  long solver_warnings = 0;  // CVODE warnings (e.g. "t + h = t"), counted instead of printed
   long lin_setups = 0;
   long reinits = 0;          // CVODE (re-)initialisations: segments integrated numerically
   long closed_form_segments = 0;   // segments solved in closed form (no steps): rests, and
@@ -136,6 +137,7 @@ struct PopulationResult {
 
 class PopulationIntegrator {
  public:
+  // Rates outside the numerical domain (aN ≤ 1e3 1/s, β ≤ 1 1/s) → std::invalid_argument.
   explicit PopulationIntegrator(const Rates& rates, const PopulationOptions& options = {});
   ~PopulationIntegrator();
   PopulationIntegrator(PopulationIntegrator&&) noexcept;
@@ -149,7 +151,11 @@ class PopulationIntegrator {
 
   // Integrates the schedule; output_times_s are elapsed times after mixing (s) inside
   // [t_start, t_end] (others: std::invalid_argument). Empty schedule → only the start sample.
-  // Segment durations must be > 0 and shear rates ≥ 0 and finite (std::invalid_argument).
+  // Segment durations must be > 0 and advance t, shear rates ≥ 0 and finite, and the schedule
+  // inside the numerical domain (numerical_domain.hpp: c = κγ̇/cos θ_cm0 ≤ 100 1/s, t ≤ 1e7 s);
+  // otherwise std::invalid_argument. A numerical failure (CVODE, or a state the projection
+  // would have to correct beyond rounding) is a std::runtime_error naming the segment, its
+  // shear rate, the rates and the tolerances, with CVODE's own message.
   PopulationResult run(const Schedule& schedule, std::span<const double> output_times_s = {});
   // The same from a given state: schedule.t_start_s must equal start.t_s, start must pass
   // validate_population_state (std::invalid_argument otherwise). The start sample is the

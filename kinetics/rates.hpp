@@ -43,9 +43,11 @@ struct Rates {
 
 // Every problem with p as "key: problem" (key names as in KineticParameters / the scenario
 // format: N, N_d0, eta_Pa_s, T_C, t_i_min, E_J_per_mol, kappa, cos_theta_cm0, ...). Empty when
-// valid. Rules: N > 0, 0 < N_d0 ≤ N, eta > 0, t_i > 0, kappa ≥ 0, 0 < cos θ_cm0 ≤ 1,
+// valid. Rules (limits in numerical_domain.hpp): 0 < N ≤ 1e30, 0 < N_d0 ≤ N,
+// 1e-6 ≤ eta ≤ 1e3, 1e-2 ≤ t_i ≤ 1e6 min, 0 ≤ kappa ≤ 100, 1e-3 ≤ cos θ_cm0 ≤ 1,
 // 0 ≤ T_C < 100 (si) and 0 < T_C < 100 (paper_table: kT = k·T_C must be > 0, audit D6),
-// E given (> 0) or a mix design whose Eq 2 value is > 0, all finite.
+// E given or from a mix design's Eq 2 in (0, 2e5] J/mol, stiffnesses in [0, 1e12] N/m, all
+// finite; then the derived rates aN ≤ 1e3 1/s (named eta_Pa_s) and β ≤ 1 1/s (named t_i_min).
 std::vector<std::string> parameter_problems(const KineticParameters& p);
 
 // Throws std::invalid_argument (message = first problem) when parameter_problems is non-empty.

@@ -4,36 +4,68 @@
 // segments (restart at each boundary, advance to each output and each segment end).
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <span>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "kinetics/numerical_domain.hpp"
 #include "kinetics/population_ode.hpp"
 #include "kinetics/population_rhs.hpp"
 
 namespace thixodem::kinetics::detail {
 
-inline void validate_schedule(const Schedule& s, std::span<const double> outputs) {
-  if (!(std::isfinite(s.t_start_s) && s.t_start_s >= 0.0))
-    throw std::invalid_argument("schedule t_start_s: must be finite and >= 0 s");
+// The schedule inside the numerical domain (numerical_domain.hpp): times after mixing finite,
+// ≥ 0 and ≤ max_time_after_mixing_s, every segment advancing t in double precision, shear rates
+// finite, ≥ 0 and with c = kappa_over_cos · γ̇ ≤ max_shear_c_per_s at both ends of a segment (a
+// ramp is linear between them; a function of time is checked at its ends only).
+inline void validate_schedule(const Schedule& s, std::span<const double> outputs,
+                              double kappa_over_cos) {
+  namespace dom = domain;
+  auto g = [](double x) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%g", x);
+    return std::string(buf);
+  };
+  if (!(std::isfinite(s.t_start_s) && s.t_start_s >= 0.0 && s.t_start_s <= dom::max_time_after_mixing_s))
+    throw std::invalid_argument("schedule t_start_s: must be a time in [0, " +
+                                g(dom::max_time_after_mixing_s) + "] s after mixing (got " +
+                                g(s.t_start_s) + ")");
   // The message is built only on failure: no allocation per prediction.
   auto where = [&](std::size_t k) {
     return "segment " + std::to_string(k) + " ('" + s.segments[k].label + "')";
   };
+  double t = s.t_start_s;
   for (std::size_t k = 0; k < s.segments.size(); ++k) {
-    const Segment& g = s.segments[k];
-    if (!(std::isfinite(g.duration_s) && g.duration_s > 0.0))
+    const Segment& seg = s.segments[k];
+    if (!(std::isfinite(seg.duration_s) && seg.duration_s > 0.0))
       throw std::invalid_argument(where(k) + " duration_s: must be finite and > 0 s");
-    for (const double rate : {g.shear_rate_at(0.0), g.shear_rate_at(g.duration_s)})
+    const double t_end = t + seg.duration_s;  // the walk's accumulation
+    if (!(t_end > t))
+      throw std::invalid_argument(where(k) + " duration_s: " + g(seg.duration_s) +
+                                  " s does not advance t = " + g(t) + " s in double precision");
+    if (!(t_end <= dom::max_time_after_mixing_s))
+      throw std::invalid_argument(where(k) + " duration_s: the schedule would reach " + g(t_end) +
+                                  " s after mixing, beyond the verified " +
+                                  g(dom::max_time_after_mixing_s) + " s");
+    for (const double rate : {seg.shear_rate_at(0.0), seg.shear_rate_at(seg.duration_s)}) {
       if (!(std::isfinite(rate) && rate >= 0.0))
         throw std::invalid_argument(where(k) + " shear rate: must be finite and >= 0 1/s");
+      if (!(kappa_over_cos * rate <= dom::max_shear_c_per_s))
+        throw std::invalid_argument(
+            where(k) + " shear rate: " + g(rate) + " 1/s gives c = kappa*shear/cos(theta_cm0) = " +
+            g(kappa_over_cos * rate) + " 1/s, above the verified " + g(dom::max_shear_c_per_s) +
+            " 1/s (shear breaks every floc within " + g(1.0 / dom::max_shear_c_per_s) +
+            " s there; lower the shear rate or kappa)");
+    }
+    t = t_end;
   }
   const double t0 = s.t_start_s, t1 = s.t_end_s();
   const double slack = 1e-12 * std::max(1.0, t1);
-  for (const double t : outputs)
-    if (!(std::isfinite(t) && t >= t0 - slack && t <= t1 + slack))
-      throw std::invalid_argument("output time " + std::to_string(t) +
+  for (const double out : outputs)
+    if (!(std::isfinite(out) && out >= t0 - slack && out <= t1 + slack))
+      throw std::invalid_argument("output time " + std::to_string(out) +
                                   " s: outside the schedule [" + std::to_string(t0) + ", " +
                                   std::to_string(t1) + "] s");
 }
@@ -43,16 +75,32 @@ inline void validate_schedule(const Schedule& s, std::span<const double> outputs
 // counted, then the sum renormalised to 1 (the RHS conserves it, so the correction is at
 // rounding level; the largest one is kept in stats) — and returns it as a PopulationState.
 inline PopulationState clamp_state(double t, double* y, PopulationStats& stats) {
+  // Beyond rounding, the integration went wrong (numerical_domain.hpp): clamping and
+  // renormalising would hide it (a lost mass of flocs once came out as x_h = 1 with no clamp
+  // reported). Built only on failure.
+  auto fail = [&](const char* what, double sum) {
+    char buf[320];
+    std::snprintf(buf, sizeof buf,
+                  "the fractions at t = %.9g s %s (x_h %.3g, x_d %.3g, x_f %.3g, x_i %.3g, sum "
+                  "%.6g): more than %g from the simplex is an integration failure, not rounding",
+                  t, what, y[0], y[1], y[2], y[3], sum, domain::max_sum_defect);
+    throw std::runtime_error(buf);
+  };
+  double raw_sum = 0.0;
+  for (int k = 0; k < population_dim; ++k) raw_sum += y[k];
+  if (!std::isfinite(raw_sum)) fail("are not finite", raw_sum);
+  if (!(std::fabs(raw_sum - 1.0) <= domain::max_sum_defect)) fail("do not sum to 1", raw_sum);
   double sum = 0.0;
   for (int k = 0; k < population_dim; ++k) {
-    if (y[k] < 0.0 || std::isnan(y[k])) {
+    if (y[k] < 0.0) {
       ++stats.negative_clamps;
-      stats.max_negative_clamped = std::max(stats.max_negative_clamped, std::fabs(y[k]));
+      stats.max_negative_clamped = std::max(stats.max_negative_clamped, -y[k]);
       y[k] = 0.0;
     }
     sum += y[k];
   }
   stats.max_sum_correction = std::max(stats.max_sum_correction, std::fabs(sum - 1.0));
+  if (!(std::fabs(sum - 1.0) <= domain::max_sum_defect)) fail("had negatives clamped", sum);
   if (sum > 0.0 && sum != 1.0)
     for (int k = 0; k < population_dim; ++k) y[k] /= sum;
   return from_population_vector(y, t);

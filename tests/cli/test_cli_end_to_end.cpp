@@ -209,7 +209,7 @@ TEST_CASE("thixodem kinetics: bad input exits 2 and names file/line/key and writ
       {"rotor_rpm = 10", "rotor_rpm = 10\nrpm_end = 1", "unknown key in [[schedule]] entry 6"},
       {"units = \"si\"", "units = \"si\"\n[mortar]\nT_C = -3", "above freezing"},
       {"units = \"si\"", "units = \"si\"\n[mortar]\nN = 0", "key 'mortar.N'"},
-      {"duration_s = 30", "duration_s = -30", "expected a duration > 0"},
+      {"duration_s = 30", "duration_s = -30", "expected a duration in [1e-06, 1e+07] s"},
       {"rtol = 1e-8", "rtol = \"tight\"", "key 'ode.rtol'"},
   };
   for (const auto& c : cases) {
@@ -232,6 +232,94 @@ TEST_CASE("thixodem kinetics: bad input exits 2 and names file/line/key and writ
   CHECK(r.status == 2);
   CHECK(has(r.err, "does-not-exist.toml: cannot read the file"));
   CHECK(dir_has_no_outputs(d / "res"));
+  fs::remove_all(d);
+}
+
+TEST_CASE("thixodem kinetics: values that pass a range check but would break the numerics exit 2 naming key and limit") {
+  // Each example once ended in unbounded memory, bad_alloc, a nonsense result with exit 0, or a
+  // raw CVODE message with exit 1. Now: exit 2, the key and its limit, no CVODE text, nothing
+  // written.
+  const fs::path d = scratch("domain");
+  const std::string good = slurp(std::string(THIXODEM_SOURCE_DIR) + "/scenes/default.toml");
+  struct Case {
+    std::string from, to, message;
+  };
+  const std::vector<Case> cases{
+      // memory without bound (a row every 30 s of 1e300 min)
+      {"duration_min = 5", "duration_min = 1e300",
+       "default.toml:27: key 'schedule[1].duration_min': expected a duration in [1.66667e-08, 166667] min"},
+      // bad_alloc (rows every 1e-6 s)
+      {"interval_s = 30", "interval_s = 1e-6",
+       "key 'output.interval_s': expected at most 1e+06 output rows (about 0.4 GB in memory and on disk); "
+       "this scenario would make 5.7e+08 rows"},
+      // x_h = 1 for the rest of the run with "0 negative clamps"
+      {"rotor_rpm = 10", "shear_rate_per_s = 1e60",
+       "key 'schedule[6].shear_rate_per_s': expected a shear rate in [0, 1e+06] 1/s"},
+      // CV_RHSFUNC_FAIL, CV_ILL_INPUT
+      {"units = \"si\"", "units = \"si\"\n[mortar]\nkappa = 1e300", "key 'mortar.kappa': expected a number in [0, 100]"},
+      {"units = \"si\"", "units = \"si\"\n[mortar]\neta_Pa_s = 1e-300",
+       "key 'mortar.eta_Pa_s': expected a viscosity in [1e-06, 1000] Pa·s"},
+      // each value in range, together out of the domain
+      {"units = \"si\"", "units = \"si\"\n[mortar]\nkappa = 50",
+       "key 'schedule[6].rotor_rpm': expected a shear rate whose deflocculation rate c"},
+      {"units = \"si\"", "units = \"si\"\n[mortar]\nN = 1e25\neta_Pa_s = 1e-3",
+       "key 'mortar.eta_Pa_s': expected values whose rates are in the verified numerical domain"},
+      {"rtol = 1e-8", "rtol = 1e-300", "key 'ode.rtol': expected a relative tolerance in [1e-13, 1e-06]"},
+  };
+  for (const auto& c : cases) {
+    INFO(c.to);
+    std::string text = good;
+    text.replace(text.find(c.from), c.from.size(), c.to);
+    std::ofstream(d / "default.toml") << text;
+    const Run r = run_thixodem("kinetics default.toml -o res", d);
+    CHECK(r.status == 2);
+    CHECK(has(r.err, c.message));
+    CHECK_FALSE(has(r.err, "CVODE"));
+    CHECK(dir_has_no_outputs(d / "res"));
+  }
+  // kinetics point: CVODE errors with exit 0 (--shear-rate 1e300), CV_CONV_FAILURE (--t0-min 1e300)
+  Run r = run_thixodem("kinetics point --series 1 --t0-min 10 --tstar-s 60 --shear-rate 1e300", d);
+  CHECK(r.status == 2);
+  CHECK(has(r.err, "key '--shear-rate': expected a shear rate in [0, 1e+06] 1/s"));
+  CHECK_FALSE(has(r.err, "CVODE"));
+  CHECK(r.out.empty());
+  r = run_thixodem("kinetics point --series 1 --t0-min 1e300 --tstar-s 60 --shear-rate 10", d);
+  CHECK(r.status == 2);
+  CHECK(has(r.err, "key '--t0-min': expected a rest time in [0, 166667] min"));
+  r = run_thixodem("kinetics point --series 1 --t0-min 10 --tstar-s 1e7 --shear-rate 10", d);
+  CHECK(r.status == 2);
+  CHECK(has(r.err, "key '--tstar-s': expected a shearing time >= 0 s that ends within 1e+07 s"));
+  // at the limits: a physical answer
+  r = run_thixodem("kinetics point --series 1 --t0-min 10 --tstar-s 60 --shear-rate 1e6 --json", d);
+  INFO(r.err);
+  REQUIRE(r.status == 0);
+  const auto j = nlohmann::json::parse(r.out);
+  CHECK(j["ode_refloc"].get<double>() > 0.0);   // quasi-steady flocs, not all "hydrated"
+  CHECK(j["ode_refloc_x_h"].get<double>() == Approx(j["x_h"].get<double>() + 60.0 * j["beta_per_s"].get<double>()));
+  CHECK(j["ode_refloc_x_d"].get<double>() > 0.85);  // most flocs dispersed: x_f = aN x_d^2 / c
+  fs::remove_all(d);
+}
+
+TEST_CASE("thixodem kinetics: a directory as the scenario and an empty -o say what is wrong and what to do") {
+  const fs::path d = scratch("dir_and_o");
+  fs::create_directories(d / "scenes");
+  std::ofstream(d / "scenes" / "a.toml") << "series = 1\n[[schedule]]\nduration_s = 1\n";
+  Run r = run_thixodem("kinetics scenes -o res", d);
+  CHECK(r.status == 2);
+  CHECK(has(r.err, "scenes: is a directory, not a scenario file; give a TOML scenario file"));
+  CHECK(has(r.err, "this directory holds a.toml"));
+  CHECK_FALSE(has(r.err, "mortar"));
+  CHECK(dir_has_no_outputs(d / "res"));
+  r = run_thixodem("kinetics scenes/a.toml -o ''", d);
+  CHECK(r.status == 2);
+  CHECK(has(r.err, "key '--output-dir': expected a directory name, got an empty string; leave -o out"));
+  CHECK_FALSE(fs::exists(d / "out"));
+  r = run_thixodem("bench kinetics -o '' --rtols 1e-8 --min-seconds 0 --no-gsl", d);
+  CHECK(r.status == 2);
+  CHECK(has(r.err, "key '--output-dir': expected a directory name, got an empty string"));
+  r = run_thixodem("kinetics scenes/a.toml -q", d);  // -o left out: the default, as documented
+  CHECK(r.status == 0);
+  CHECK(fs::exists(d / "out" / "a" / "kinetics.csv"));
   fs::remove_all(d);
 }
 

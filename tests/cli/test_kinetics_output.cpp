@@ -7,6 +7,8 @@
 
 #include <filesystem>
 #include <fstream>
+#include <limits>
+#include <stdexcept>
 #include <string>
 
 #include "io/hdf5_writer.hpp"
@@ -98,4 +100,22 @@ TEST_CASE("kinetics output: columns of different lengths are a programming error
   KineticsSeries s = two_rows();
   s.x_f.pop_back();
   CHECK_THROWS_AS(thixodem::io::kinetics_table(s), std::logic_error);
+}
+
+TEST_CASE("kinetics output: a non-finite value is never written; nothing is") {
+  for (const double bad : {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity()}) {
+    const fs::path dir = scratch("nonfinite");
+    KineticsSeries s = two_rows();
+    s.x_f[1] = bad;
+    KineticsRunInfo info;
+    try {
+      thixodem::io::write_kinetics_outputs(dir, s, one_rest(), info);
+      FAIL("a non-finite x_f was written");
+    } catch (const std::runtime_error& e) {
+      CHECK(std::string(e.what()).find("kinetics output: x_f in row 2 is not finite; nothing written") == 0);
+    }
+    CHECK_FALSE(fs::exists(dir / "kinetics.csv"));
+    CHECK_FALSE(fs::exists(dir / "kinetics.h5"));
+    fs::remove_all(dir);
+  }
 }

@@ -140,7 +140,7 @@ TEST_CASE("scenario: series with overrides and paper-table units and ramps and O
   const std::string text =
       "series = 2\nunits = \"paper-table\"\nt_start_min = 10\n"
       "[mortar]\nT_C = 35\n"
-      "[ode]\nreflocculate = false\nhydration_draw = \"proportional\"\nrtol = 1e-6\natol = 1e-12\n"
+      "[ode]\nreflocculate = false\nhydration_draw = \"proportional\"\nrtol = 1e-6\natol = 1e-16\n"
       "[output]\ninterval_s = 20\ntimes_min = [10.5]\nN_star = 4378\n"
       "[[schedule]]\nduration_s = 60\nshear_rate_per_s = 1\nshear_rate_end_per_s = 3\n"
       "[[schedule]]\nduration_s = 30\nrotor_rpm = 1\nrotor_rpm_end = 2\n";
@@ -178,7 +178,7 @@ TEST_CASE("scenario: Eq 2 mix design instead of a given E and neither is an erro
 
 TEST_CASE("scenario bad input: missing required keys") {
   check_message(error_for(with("t_i_min = 360\n", "")), 3, "mortar.t_i_min",
-                "missing required key in [mortar]; expected a number > 0");
+                "missing required key in [mortar]; expected an initial setting time in [0.01, 1e+06] min");
   check_message(error_for(with("duration_s = 30\n", "")), 19, "schedule[2].duration_s",
                 "missing required key in [[schedule]] entry 2; expected one of duration_s or duration_min");
   // a misspelt required key: the message points at the typo
@@ -203,7 +203,7 @@ TEST_CASE("scenario bad input: unknown keys (typos) with the accepted keys") {
 
 TEST_CASE("scenario bad input: wrong types") {
   check_message(error_for(with("N = 5e17", "N = \"many\"")), 7, "mortar.N",
-                "expected a number of particles > 0 (a concentration, m^-3), got a string (\"many\")");
+                "expected a number of particles (a concentration) in (0, 1e+30] m^-3, got a string (\"many\")");
   check_message(error_for(with("units = \"si\"", "units = \"SI\"")), 1, "units",
                 "expected one of \"si\", \"paper-table\", got a string (\"SI\")");
   check_message(error_for("series = 1.0\n[[schedule]]\nduration_s = 1\n"), 1, "series",
@@ -216,17 +216,17 @@ TEST_CASE("scenario bad input: wrong types") {
 
 TEST_CASE("scenario bad input: negative or zero times") {
   check_message(error_for(with("duration_s = 30", "duration_s = -30")), 20, "schedule[2].duration_s",
-                "expected a duration > 0, got an integer (-30)");
+                "expected a duration in [1e-06, 1e+07] s, got an integer (-30)");
   check_message(error_for(with("duration_min = 5", "duration_min = 0")), 17, "schedule[1].duration_min",
-                "expected a duration > 0, got an integer (0)");
+                "expected a duration in [1.66667e-08, 166667] min, got an integer (0)");
   check_message(error_for(with("t_i_min = 360", "t_i_min = 0")), 5, "mortar.t_i_min",
-                "expected a number > 0, got an integer (0)");
+                "expected an initial setting time in [0.01, 1e+06] min, got an integer (0)");
   check_message(error_for("t_start_min = -1\n" + custom), 1, "t_start_min",
-                "expected a time >= 0 after mixing, got an integer (-1)");
+                "expected a time after mixing in [0, 166667] min, got an integer (-1)");
   check_message(error_for(custom + "[output]\ntimes_s = [10, -1]\n"), 23, "output.times_s[2]",
                 "expected times within the schedule [0, 330] s after mixing, got an integer (-1)");
   check_message(error_for(custom + "[output]\ninterval_s = 0\n"), 23, "output.interval_s",
-                "expected an interval > 0 (s)");
+                "expected an interval in [1e-06, 1e+07] s");
 }
 
 TEST_CASE("scenario bad input: temperatures at or below freezing") {
@@ -239,7 +239,7 @@ TEST_CASE("scenario bad input: temperatures at or below freezing") {
 
 TEST_CASE("scenario bad input: N <= 0 and N_d0 above N") {
   check_message(error_for(with("N = 5e17", "N = 0")), 7, "mortar.N",
-                "expected a number of particles > 0");
+                "expected a number of particles (a concentration) in (0, 1e+30] m^-3");
   check_message(error_for(with("N = 5e17", "N = -1e17")), 7, "mortar.N", "got a floating-point number (-1e+17)");
   check_message(error_for(with("N = 5e17\n", "N = 5e17\nN_d0 = 6e17\n")), 8, "mortar.N_d0",
                 "expected a number in (0, N]");
@@ -266,7 +266,7 @@ TEST_CASE("scenario bad input: shear specification conflicts and ramps without s
                 "mortar.mix.P_C3A", "a mass fraction in (0, 1] (9 % -> 0.09)");
   check_message(error_for("series = 4\n[[schedule]]\nduration_s = 1\n"), 1, "series", "expected 1, 2 or 3");
   check_message(error_for(with("rotor_rpm = 10", "rotor_rpm = -1")), 21, "schedule[2].rotor_rpm",
-                "expected a rotor speed >= 0 (rpm)");
+                "expected a rotor speed in [0, 4.77465e+06] rpm (a shear rate up to 1e+06 1/s)");
 }
 
 TEST_CASE("scenario bad input: syntax errors and missing files") {
@@ -338,4 +338,66 @@ TEST_CASE("scenario: closed-form segment options reach the integrator and agree 
   CHECK(a.x_h == Approx(b.x_h).margin(1e-12));
   CHECK_THROWS_AS(parse_kinetics_scenario(base + "[ode]\nclosed_form_shear = 1\n", "bad.toml"),
                   InputError);
+}
+
+TEST_CASE("scenario numerical domain: each key has a range, and values valid one by one but not together are refused") {
+  // Each key's own range (docs/SCENARIO.md, numerical domain).
+  check_message(error_for(with("kappa = 6.25e-5", "kappa = 1e300")), 9, "mortar.kappa",
+                "expected a number in [0, 100]");
+  check_message(error_for(with("eta_Pa_s = 0.001", "eta_Pa_s = 1e-300")), 8, "mortar.eta_Pa_s",
+                "expected a viscosity in [1e-06, 1000] Pa·s");
+  check_message(error_for(with("E_J_per_mol = 44977", "E_J_per_mol = 1e7")), 4, "mortar.E_J_per_mol",
+                "expected an activation energy in (0, 200000] J/mol");
+  check_message(error_for(with("dk_n_N_per_m = 3966", "dk_n_N_per_m = 1e300")), 12, "mortar.dk_n_N_per_m",
+                "expected a stiffness in [0, 1e+12] N/m");
+  check_message(error_for(with("duration_min = 5", "duration_min = 1e300")), 17, "schedule[1].duration_min",
+                "expected a duration in [1.66667e-08, 166667] min");
+  check_message(error_for(with("rotor_rpm = 10", "shear_rate_per_s = 1e60")), 21,
+                "schedule[2].shear_rate_per_s", "expected a shear rate in [0, 1e+06] 1/s");
+  check_message(error_for(custom + "[ode]\nrtol = 1e-300\n"), 23, "ode.rtol",
+                "expected a relative tolerance in [1e-13, 1e-06]");
+  check_message(error_for(custom + "[ode]\natol = 1e-10\n"), 23, "ode.atol",
+                "expected an absolute tolerance in [1e-20, 1e-14]");
+  check_message(error_for("t_start_s = 1e8\n" + custom), 1, "t_start_s",
+                "expected a time after mixing in [0, 1e+07] s");
+  // Together: the Brownian rate aN = 8 kT N/(3 eta), named at eta_Pa_s's line.
+  check_message(error_for(with("N = 5e17", "N = 1e24")), 8, "mortar.eta_Pa_s",
+                "the Brownian rate aN = 8 kT N/(3 eta) is 1.07");
+  // the hydration rate beta = f(T)/t_i, named at t_i_min's line
+  check_message(error_for(with("t_i_min = 360", "t_i_min = 0.01")), 5, "mortar.t_i_min",
+                "the hydration rate beta (Eq 5) is 1.66667 1/s, above the verified 1 1/s");
+  // the deflocculation rate c = kappa shear / cos: at the shear rate's line, with the largest
+  // rate this mortar allows
+  check_message(error_for(with("kappa = 6.25e-5", "kappa = 100")), 21, "schedule[2].rotor_rpm",
+                "c = kappa * shear_rate / cos_theta_cm0 is at most 100 1/s");
+  check_message(error_for(with("rotor_rpm = 10", "shear_rate_per_s = 1\nshear_rate_end_per_s = 2e6")), 22,
+                "schedule[2].shear_rate_end_per_s", "expected a shear rate in [0, 1e+06] 1/s");
+  check_message(error_for(with("rotor_rpm = 10", "shear_rate_per_s = 1\nshear_rate_end_per_s = 2e4",
+                                with("kappa = 6.25e-5", "kappa = 0.01"))),
+                22, "schedule[2].shear_rate_end_per_s",
+                "20000 1/s gives c = 200 1/s with kappa/cos_theta_cm0 = 0.01; lower the shear rate "
+                "(at most 10000 1/s for this mortar) or kappa");
+  // the schedule's end, at the duration that crosses it
+  check_message(error_for(with("duration_s = 30", "duration_s = 9.9999e6")), 20, "schedule[2].duration_s",
+                "expected a schedule within 1e+07 s after mixing");
+  // rows: estimated before any is made
+  check_message(error_for(custom + "[output]\ninterval_s = 1e-6\n"), 23, "output.interval_s",
+                "expected at most 1e+06 output rows (about 0.4 GB in memory and on disk); this scenario "
+                "would make 3.3e+08 rows (about 132 GB); use interval_s >= 0.000330001 s");
+  // at the limit: accepted
+  const KineticsScenario ok = parse_kinetics_scenario(custom + "[output]\ninterval_s = 0.000331\n", "ok.toml");
+  CHECK(thixodem::io::kinetics_output_times(ok).size() <= 1000000);
+}
+
+TEST_CASE("scenario: a directory given as the scenario says so and lists its TOML files") {
+  const std::string dir = source_path("scenes/paper");
+  try {
+    read_kinetics_scenario(dir);
+    FAIL("a directory was read as a scenario");
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    CHECK(what.find(dir + ": is a directory, not a scenario file; give a TOML scenario file") == 0);
+    CHECK(what.find("series1.toml") != std::string::npos);
+    CHECK(what.find("mortar") == std::string::npos);
+  }
 }

@@ -8,6 +8,7 @@ add_executable(test_kinetics
   test_shear_closed_forms.cpp
   test_population_ode.cpp
   test_advance.cpp
+  test_numerical_domain.cpp
   test_hard_cases.cpp
   test_gsl_crosscheck.cpp
   test_discrete_and_bonds.cpp
