@@ -35,6 +35,7 @@
 #include <string>
 
 #include "app/commands.hpp"
+#include "app/stop_signals.hpp"
 #include "app/thread_options.hpp"
 #include "dem/thread_affinity.hpp"
 #include "dem/world.hpp"
@@ -68,33 +69,6 @@ std::string duration_text(double s) {
                   static_cast<int>(std::fmod(s, 3600.0) / 60.0));
   return b;
 }
-
-// SIGINT / SIGTERM during a run: the loop writes a checkpoint of the current state and stops
-// (exit 128 + signal), so that an interrupted run loses nothing; a second signal kills at once.
-// A signal handler can only reach static storage, hence this one file-local flag.
-volatile std::sig_atomic_t stop_signal = 0;
-void on_stop_signal(int sig) {
-  stop_signal = sig;
-  std::signal(sig, SIG_DFL);
-}
-class StopOnSignals {
- public:
-  StopOnSignals() {
-    stop_signal = 0;
-    old_int_ = std::signal(SIGINT, on_stop_signal);
-    old_term_ = std::signal(SIGTERM, on_stop_signal);
-  }
-  ~StopOnSignals() {
-    std::signal(SIGINT, old_int_);
-    std::signal(SIGTERM, old_term_);
-  }
-  StopOnSignals(const StopOnSignals&) = delete;
-  StopOnSignals& operator=(const StopOnSignals&) = delete;
-
- private:
-  void (*old_int_)(int) = SIG_DFL;
-  void (*old_term_)(int) = SIG_DFL;
-};
 
 struct DemArgs {
   std::string scene;

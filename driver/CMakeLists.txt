@@ -8,11 +8,13 @@ add_library(thixodem_driver
   dem_run_session.cpp      # DemRunSession: outputs, checkpoints, stop and fault for a loop that steps in chunks
   dem_run.cpp              # run_dem / run_dem_with_checkpoints (thixodem dem), resume_dem_run
   settle.cpp               # settling a filled sample until it is at rest
+  settle_cache.cpp         # the settled sample cached on disk, keyed by its inputs
   coupled_sample.cpp       # the macro step: DEM, shear rate, kinetics, reclassification, stiffness
   viscometer_analysis.cpp  # protocol, steady torque, loop areas
   viscometer_sample.cpp    # the viscometer's sample as a DEM world, assembled with bonds and clumps
   viscometer_run.cpp       # the viscometer test as resumable work units
   viscometer_report.cpp    # summary.json, the torque table
+  coupled_run.cpp          # thixodem run: the units through a DEM run session (outputs, checkpoints, restart)
 )
 target_include_directories(thixodem_driver PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(thixodem_driver PUBLIC thixodem_coupling thixodem_io thixodem_dem PRIVATE thixodem_warnings)

@@ -64,7 +64,20 @@ void CoupledSample::begin_macro_step() {
   t_dem_begin_ = world_.time_s();
 }
 
-void CoupledSample::step_dem(std::uint64_t steps) { world_.advance(steps); }
+void CoupledSample::step_dem(std::uint64_t steps) {
+  if (stepper_)
+    stepper_(steps);
+  else
+    world_.advance(steps);
+}
+
+void CoupledSample::restore(const CoupledSampleState& s, const std::vector<double>& local_shear_by_id) {
+  if (local_shear_by_id.size() != local_shear_.size())
+    throw std::invalid_argument("CoupledSample::restore: " + std::to_string(local_shear_by_id.size()) +
+                                " local shear rates for " + std::to_string(local_shear_.size()) + " particles");
+  state_ = s;
+  local_shear_ = local_shear_by_id;
+}
 
 void CoupledSample::kinetics_advance(double physical_s, double shear_rate_per_s, MacroRecord& r) {
   if (physical_s > 0.0) {

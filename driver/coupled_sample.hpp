@@ -15,6 +15,7 @@
 //
 // Everything a macro step did is returned as a MacroRecord (one time-series row).
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <stdexcept>
@@ -106,7 +107,11 @@ class CoupledSample {
 
   const kinetics::PopulationState& population() const { return state_.population; }
   const CoupledSampleState& state() const { return state_; }
-  void restore(const CoupledSampleState& s) { state_ = s; }
+  // A restart: the bookkeeping and the last local shear rates (by persistent id) of the run.
+  void restore(const CoupledSampleState& s, const std::vector<double>& local_shear_by_id);
+  // How step_dem steps the world (default: World::advance); a run session's advance_to takes
+  // its place so that the session writes rows and checkpoints and sees faults.
+  void set_stepper(std::function<void(std::uint64_t)> stepper) { stepper_ = std::move(stepper); }
   const std::vector<double>& local_shear_by_id() const { return local_shear_; }
   const kinetics::KineticParameters& parameters() const { return params_; }
   dem::World& world() { return world_; }
@@ -130,6 +135,7 @@ class CoupledSample {
   std::vector<double> radius_, mass_;        // by persistent id
   std::vector<double> local_shear_;          // by persistent id, last measured (0 at rest)
   double t_dem_begin_ = 0.0;
+  std::function<void(std::uint64_t)> stepper_;
 };
 
 // Thrown when a reclassification would not conserve what it must (a bug, never bad input).

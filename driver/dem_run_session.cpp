@@ -126,6 +126,16 @@ void DemRunSession::checkpoint() {
   write_checkpoint(at);
 }
 
+void DemRunSession::stop() {
+  if (over_) throw std::logic_error("DemRunSession: stop after the run ended");
+  const io::DemOutputPosition at = output_.position();
+  output_.publish_interrupted(world_);
+  write_checkpoint(at);
+  result_.interrupted = true;
+  over_ = true;
+  update_totals();
+}
+
 void DemRunSession::serve_stop() {
   const io::DemOutputPosition at = output_.position();
   output_.publish_interrupted(world_);

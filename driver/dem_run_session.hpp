@@ -112,6 +112,12 @@ class DemRunSession {
   // Publishes the outputs and writes a checkpoint of the current state now (between macro
   // steps of a coupled loop); nothing when no checkpoint file is planned.
   void checkpoint();
+  // A loop's own stop between its units (a coupled loop that polls its stop request itself,
+  // leaving DemCheckpointPlan::stop_requested unset so that no stop falls inside a unit): the
+  // outputs published as "interrupted" and a checkpoint of the current state written — always,
+  // even at the step of the last one, since the loop's own state may have moved without a DEM
+  // step — then the session is over.
+  void stop();
   // The end of the run: the last state as a row and a snapshot (when off the schedule), the
   // outputs published as "complete", a final checkpoint (unless one is of this very step).
   const DemCheckpointRunResult& finish();
