@@ -66,14 +66,27 @@ std::int32_t ClumpSystem::merge(World& world, std::span<const std::uint32_t> par
     p.omega[i] = omega;
   }
 
-  for (std::size_t k = absorbed.size(); k-- > 0;) {
-    bodies_.erase(bodies_.begin() + absorbed[k]);
-    index_.erase(index_.begin() + absorbed[k]);
+  // The new body takes the slot of the lowest absorbed clump (merging into an existing clump
+  // keeps its index, and its members' marks), or a new slot at the end; every other absorbed
+  // slot is filled by the body at the end (swap-remove, highest first: never one still to be
+  // removed), whose members alone are renumbered. No other clump is touched.
+  last_merge_ = MergeWork{};
+  std::int32_t c_new;
+  if (absorbed.empty()) {
+    c_new = static_cast<std::int32_t>(bodies_.size());
+    bodies_.push_back(std::move(body));
+    index_.push_back(members);
+  } else {
+    c_new = absorbed.front();
+    bodies_[static_cast<std::size_t>(c_new)] = std::move(body);
+    index_[static_cast<std::size_t>(c_new)] = members;
+    for (std::size_t k = absorbed.size(); k-- > 1;) remove_slot(world, absorbed[k]);
   }
-  bodies_.push_back(std::move(body));
-  index_.push_back(members);
-  const auto c_new = static_cast<std::int32_t>(bodies_.size() - 1);
-  mark_members(world);
+  for (const std::uint32_t i : members)
+    if (p.clump[i] != c_new) {
+      world.set_clump(i, c_new);  // requests the rebuild that drops the member pairs
+      ++last_merge_.members_marked;
+    }
 
   // Listed member pairs stop interacting now; the rebuild requested by set_clump drops them.
   std::vector<std::uint32_t> sorted = members;
@@ -88,6 +101,21 @@ std::int32_t ClumpSystem::merge(World& world, std::span<const std::uint32_t> par
     for (const std::uint32_t b : partners) world.set_pair_state(a, b, PairState::same_clump, -1);
   }
   return c_new;
+}
+
+void ClumpSystem::remove_slot(World& world, std::int32_t c) {
+  const auto last = static_cast<std::int32_t>(bodies_.size()) - 1;
+  if (c != last) {
+    bodies_[static_cast<std::size_t>(c)] = std::move(bodies_.back());
+    index_[static_cast<std::size_t>(c)] = std::move(index_.back());
+    for (const std::uint32_t i : index_[static_cast<std::size_t>(c)]) {
+      world.set_clump(i, c);
+      ++last_merge_.members_marked;
+    }
+    ++last_merge_.bodies_moved;
+  }
+  bodies_.pop_back();
+  index_.pop_back();
 }
 
 void ClumpSystem::mark_members(World& world) {

@@ -1,8 +1,8 @@
 #pragma once
-// The rigid clumps inside the engine (issue 4, phase 2): the chemically bonded particles of the
-// paper (§2.1, Fig. 1(c)) as a StepExtension of dem/world.hpp. The bodies are
-// dem/clump_body.hpp's ClumpBody (mass properties, principal frame, quaternion, angular
-// momentum L; velocity Verlet + Dullweber–Leimkuhler–McLachlan rotation).
+// The rigid clumps inside the engine: the chemically bonded particles of the paper (§2.1,
+// Fig. 1(c)) as a StepExtension of dem/world.hpp. The bodies are dem/clump_body.hpp's
+// ClumpBody (mass properties, principal frame, quaternion, angular momentum L; velocity Verlet +
+// Dullweber–Leimkuhler–McLachlan rotation).
 //
 // Members stay ordinary engine particles — the contact pass computes their contacts with the
 // member's own radius and law ("clump–anything contacts use the contact law of the member") —
@@ -17,8 +17,11 @@
 // Bodies are independent, so both loops run in parallel over bodies (deterministic).
 //
 // Clump indices: body c of bodies() is the value of Particles::clump of its members. A merge
-// removes the bodies it absorbs and appends the new one, then renumbers the members of the
-// bodies that moved (World::set_clump). Clumps never split.
+// puts the new body into the slot of the lowest clump it absorbs (so merging particles into an
+// existing clump keeps its index and leaves its members' marks alone), or appends it; each
+// other absorbed slot is filled by the last body (swap-remove), and only that body's members
+// are renumbered (World::set_clump). A merge's work is thus the involved bodies' members, never
+// a walk over every clump. Clumps never split.
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -45,6 +48,14 @@ class ClumpSystem final : public StepExtension {
   // Throws std::invalid_argument (nothing changed) for an empty set, an unknown or repeated id.
   std::int32_t merge(World& world, std::span<const std::uint32_t> particle_ids);
 
+  // What the last merge wrote: members whose clump index it set (new members, and the members
+  // of bodies moved into a freed slot) and bodies moved. Work of a merge = the involved bodies.
+  struct MergeWork {
+    std::size_t members_marked = 0;
+    std::size_t bodies_moved = 0;
+  };
+  const MergeWork& last_merge() const { return last_merge_; }
+
   std::size_t size() const { return bodies_.size(); }
   std::span<const ClumpBody> bodies() const { return bodies_; }
   const ClumpBody& body(std::size_t c) const { return bodies_.at(c); }
@@ -65,9 +76,11 @@ class ClumpSystem final : public StepExtension {
 
  private:
   void mark_members(World& world);
+  void remove_slot(World& world, std::int32_t c);  // swap-remove body c (renumbers the moved one)
 
   std::vector<ClumpBody> bodies_;
   std::vector<std::vector<std::uint32_t>> index_;  // member particle indices, per body
+  MergeWork last_merge_;
 };
 
 }  // namespace thixodem::dem

@@ -310,3 +310,73 @@ TEST_CASE("engine: bad merges are refused without changing the world") {
   CHECK(w.particles().clump[0] == -1);
   CHECK(w.particles().clump[1] == -1);
 }
+
+TEST_CASE("engine: a merge into an existing clump touches only the bodies involved") {
+  // 3 × 4 × 6 spheres apart from each other (no gravity); ids 2k, 2k+1 (k < 30) merged into
+  // clump k; ids 60..71 stay free
+  WorldConfig c = engine_test::quiet_config(1e-5);
+  World w(c, bench_contact(), bench_contact());
+  for (int k = 0; k < 72; ++k)
+    w.add_particle(Vec3(0.01 * (k % 3), 0.01 * ((k / 3) % 4), 0.01 * (k / 12)), 1.5e-3, 2897.0);
+  ClumpSystem clumps;
+  w.add_extension(&clumps);
+  w.initialize();
+  for (std::uint32_t k = 0; k < 30; ++k) {
+    const std::vector<std::uint32_t> pair{2 * k, 2 * k + 1};
+    REQUIRE(clumps.merge(w, pair) == static_cast<std::int32_t>(k));
+    CHECK(clumps.last_merge().members_marked == 2);  // a new clump: its own members only
+    CHECK(clumps.last_merge().bodies_moved == 0);
+  }
+  auto consistent = [&]() {
+    const Particles& p = w.particles();
+    std::size_t members = 0;
+    for (std::size_t b = 0; b < clumps.size(); ++b) {
+      REQUIRE(clumps.member_indices(b).size() == clumps.body(b).members.size());
+      for (std::size_t m = 0; m < clumps.body(b).members.size(); ++m) {
+        const std::uint32_t i = clumps.member_indices(b)[m];
+        REQUIRE(p.id[i] == clumps.body(b).members[m].particle_id);
+        REQUIRE(p.clump[i] == static_cast<std::int32_t>(b));
+        ++members;
+      }
+    }
+    std::size_t marked = 0;
+    for (const std::int32_t k : p.clump) marked += k >= 0;
+    REQUIRE(marked == members);
+  };
+  consistent();
+  auto same_body = [](const ClumpBody& a, const ClumpBody& b) {
+    return a.x_com == b.x_com && a.v_com == b.v_com && a.L == b.L && a.q.coeffs() == b.q.coeffs() &&
+           a.members.size() == b.members.size() && a.members.front().particle_id == b.members.front().particle_id;
+  };
+
+  // a free particle into clump 5: only the new member is marked, nothing moves
+  const std::vector<ClumpBody> before(clumps.bodies().begin(), clumps.bodies().end());
+  const std::vector<std::uint32_t> into5{60, 11};
+  CHECK(clumps.merge(w, into5) == 5);
+  CHECK(clumps.last_merge().members_marked == 1);
+  CHECK(clumps.last_merge().bodies_moved == 0);
+  CHECK(clumps.size() == 30);
+  CHECK(clumps.body(5).members.size() == 3);
+  for (std::size_t b = 0; b < clumps.size(); ++b)
+    if (b != 5) CHECK(same_body(clumps.body(b), before[b]));
+  consistent();
+
+  // clumps 3 and 12 (through one member each) and a free particle: the new body in slot 3, the
+  // last body (29) moved into slot 12; marked: clump 12's two members, the free one, and the
+  // moved body's two members
+  const std::vector<ClumpBody> before2(clumps.bodies().begin(), clumps.bodies().end());
+  const std::vector<std::uint32_t> join{24, 7, 61};
+  CHECK(clumps.merge(w, join) == 3);
+  CHECK(clumps.last_merge().members_marked == 5);
+  CHECK(clumps.last_merge().bodies_moved == 1);
+  CHECK(clumps.size() == 29);
+  CHECK(clumps.body(3).members.size() == 5);
+  CHECK(same_body(clumps.body(12), before2[29]));
+  for (std::size_t b = 0; b < clumps.size(); ++b)
+    if (b != 3 && b != 12) CHECK(same_body(clumps.body(b), before2[b]));
+  consistent();
+  w.advance(10);  // the rebuild the merges asked for, and steps with the renumbered clumps
+  consistent();
+  for (std::uint32_t id = 0; id < 72; ++id)
+    CHECK(w.class_of_id(id) == (w.clump_of_id(id) >= 0 ? ParticleClass::clumped : ParticleClass::dispersed));
+}
