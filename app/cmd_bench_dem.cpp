@@ -66,7 +66,7 @@ struct BenchArgs {
   double bond_k_n = 1000.0;  // N/m
   double bond_k_s = 400.0;   // N/m
   std::string pin_threads = "auto";
-  std::string balance = "measured";
+  std::string balance = "cost";
 };
 
 double process_cpu_s() {
@@ -289,7 +289,7 @@ void add_bench_dem_command(CLI::App& bench, int& exit_code) {
   cmd->add_option("--threads", args->threads, "OpenMP threads (default 1; 0 = all cores)")
       ->check(CLI::Range(0, 64));
   add_pin_threads_option(*cmd, args->pin_threads);
-  add_balance_option(*cmd, args->balance, "default measured");
+  add_balance_option(*cmd, args->balance, "default cost");
   cmd->add_option("--steps", args->steps, "time steps to time (default 20000 = 2 s of settling)")
       ->check(CLI::Range(1LL, 100000000LL));
   cmd->add_flag("--json", args->json,

@@ -310,7 +310,7 @@ void add_dem_command(CLI::App& root, int& exit_code) {
       ->check(CLI::Range(0, 64));
   add_pin_threads_option(*cmd, args->pin_threads);
   add_balance_option(*cmd, args->balance,
-                     "overrides the scene's `thread_balance` (default measured)");
+                     "overrides the scene's `thread_balance` (default cost)");
   cmd->add_option("--steps", args->steps,
                   "run this many time steps instead of the scene's steps / duration_s (with "
                   "--restart: this many more steps)")

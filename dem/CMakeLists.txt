@@ -9,6 +9,7 @@ add_library(thixodem_dem STATIC
   packing.cpp
   world.cpp
   world_lists.cpp
+  thread_ranges.cpp        # the threads' particle ranges: cut, balance, ghost lists
   range_balance.cpp        # the measured balance rule of the thread ranges (a plain function)
   world_diagnostics.cpp
   world_checkpoint.cpp     # checkpoint / restore of the whole world state (bit-identical restart)

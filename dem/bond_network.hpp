@@ -135,8 +135,8 @@ struct BondNetworkCheckpoint {
 };
 
 // The break test of the bond pass: bond_break_mode(b, law) != none without a square root or a
-// division (dem/parallel_bond.hpp's form still takes |M_s| and |F_s|; two roots were 15 % of
-// the pass):  σ ≥ σ_c ⟺ 4|M_s| ≥ X = (σ_c A + F_n) R̄,  τ ≥ τ_c ⟺ |F_s| R̄ ≥ Y = τ_c A R̄ − 2|M_n|,
+// division (dem/parallel_bond.hpp's form still takes |M_s| and |F_s|, whose two roots were a
+// noticeable share of the pass, bench/RESULTS.md "Figures behind the code's design"):  σ ≥ σ_c ⟺ 4|M_s| ≥ X = (σ_c A + F_n) R̄,  τ ≥ τ_c ⟺ |F_s| R̄ ≥ Y = τ_c A R̄ − 2|M_n|,
 // each true when its right side is ≤ 0, else compared squared. The two forms agree except
 // within rounding of the threshold; end_of_step applies a queued break only if
 // bond_break_mode confirms it (a bond left then is tested again the next step).

@@ -68,10 +68,10 @@ struct ViscousForce {
 // f = |ξ|/|ξ_projected| = 1/√(1−u), u = (ξ·n)²/|ξ|². The normal turns little per step
 // (u < 1e-6 means less than 1e-3 rad), where f = 1 + u/2 + 3u²/8 to 3e-19 — a division
 // instead of a division and a square root on the critical path of every contact. The series
-// is applied to every turn below 1e-3 rad, the tiniest too: skipping turns below 1e-6 rad (63 %
-// of the contacts of the settled benchmark bed) saved the division but put a branch that goes
-// either way at random in every contact (+2.9 % step speed without it, median of interleaved
-// pairs of runs).
+// is applied to every turn below 1e-3 rad, the tiniest too: skipping turns below 1e-6 rad (most
+// contacts of a settled bed) saved the division but put a branch that goes either way at random
+// in every contact, which cost more than it saved (bench/RESULTS.md, "Figures behind the code's
+// design").
 inline void rotate_spring_into_plane(double* xi, double nx, double ny, double nz) {
   const double len2 = xi[0] * xi[0] + xi[1] * xi[1] + xi[2] * xi[2];
   const double s = xi[0] * nx + xi[1] * ny + xi[2] * nz;

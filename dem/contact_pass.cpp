@@ -1,8 +1,7 @@
 // World::contact_pass: the hot loop of the engine, once per step. Sets up the pass's view of
 // the lists (PassData), runs the range kernel of dem/contact_pass_kernel.hpp on each thread's
-// particle range (pass_begin_[r] .. pass_begin_[r + 1], cut by World::partition_ranges at each
-// rebuild and, with the measured balance, when the shares move; thread t takes ranges t,
-// t + threads, ...), adds the ghost-tail loads of each range after a barrier, and reduces the per-range
+// particle range (dem/thread_ranges.hpp: cut at each rebuild and, with the measured balance,
+// when the shares move; thread t takes ranges t, t + threads, ...), adds the ghost-tail loads of each range after a barrier, and reduces the per-range
 // wall accumulators in range order. The bonded pairs get the registered BondedLaw's policy
 // (dem/bonded_law.hpp): one virtual call per step asks it for its kernel; the pass itself
 // knows no bond type.
@@ -27,7 +26,7 @@ void World::contact_pass(double dt_increment) {
   d.sqrt_m_eff = pairs_.sqrt_m_eff.data();
   d.pair_offset = pairs_.offset.data();
   d.pair_j = pairs_.j.data();
-  d.load_j = threads_ > 1 ? load_j_.data() : pairs_.j.data();
+  d.load_j = threads_ > 1 ? ranges_.load_slots() : pairs_.j.data();
   d.pair_state = pairs_.state.data();
   d.pair_slot = pairs_.law_slot.data();
   d.pair_touch = pairs_.touching.data();
@@ -46,10 +45,9 @@ void World::contact_pass(double dt_increment) {
   // The registered bonded law's kernel for this step (its after-rebuild bookkeeping runs here,
   // before the pass); none, or a law with nothing bonded now: the plain pass.
   const BondedPass bonded = bonded_law_ ? bonded_law_->begin_contact_pass(*this, nt) : BondedPass{};
-  // the measured balance times each range's pass (rebalance_ranges, world_lists.cpp)
+  // the measured balance times each range's pass (ThreadRanges::rebalance)
   const bool timed = nt > 1 && config_.balance == RangeBalance::measured;
-  if (timed)
-    for (std::size_t r = 0; r < static_cast<std::size_t>(nt); ++r) balance_cost_[r] += range_cost_[r];
+  if (timed) ranges_.start_timed_pass();
 #pragma omp parallel num_threads(nt)
   {
     const int t = omp_get_thread_num();
@@ -75,13 +73,13 @@ void World::contact_pass(double dt_increment) {
       acc.scratch = &scratch;
       acc.candidates = ts.candidates.data();
       acc.candidate_owner = ts.candidate_owner.data();
-      const std::size_t begin = pass_begin_[static_cast<std::size_t>(r)];
-      const std::size_t end = pass_begin_[static_cast<std::size_t>(r) + 1];
+      const auto begin = static_cast<std::size_t>(ranges_.begin(r));
+      const auto end = static_cast<std::size_t>(ranges_.end(r));
       Vec3* const F = buffers_.force[static_cast<std::size_t>(r)].data();
       Vec3* const T = buffers_.torque[static_cast<std::size_t>(r)].data();
       // the ghost tail (loads on partners in other ranges, one slot each) starts from zero;
       // cleared here by its writer, so its lines stay in this core's cache
-      const std::size_t n_ghosts = ghost_[static_cast<std::size_t>(r)].size();
+      const std::size_t n_ghosts = ranges_.ghost_count(r);
       std::fill(F + n, F + n + n_ghosts, Vec3::Zero());
       std::fill(T + n, T + n + n_ghosts, Vec3::Zero());
       const double t0 = timed ? omp_get_wtime() : 0.0;
@@ -89,11 +87,11 @@ void World::contact_pass(double dt_increment) {
         bonded.kernel(d, begin, end, F, T, acc, bonded.policy, r);
       else
         pass_range(d, begin, end, F, T, acc, NoBondedLaw{}, r);
-      if (timed) balance_time_[static_cast<std::size_t>(r)] += omp_get_wtime() - t0;
+      if (timed) ranges_.add_pass_time(r, omp_get_wtime() - t0);
     }
     if (nt > 1) {
 #pragma omp barrier
-      for (int r = t; r < nt; r += nth) pull_ghost_loads(r);
+      for (int r = t; r < nt; r += nth) ranges_.pull_ghost_loads(r, buffers_, n);
     }
   }
   // fixed-order reduction of the per-buffer results

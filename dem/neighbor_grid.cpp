@@ -119,7 +119,7 @@ void build_pair_list(const Particles& p, const CellGrid& grid, double skin, cons
   chunks.reset(ranges, n, nt);
   scratch.per_chunk.resize(chunks.count());
   // sized only: pass 1 writes every row's count (a serial fill would pull the whole array,
-  // written by the ranges' owners, into this core's cache: 40 us on two threads)
+  // written by the ranges' owners, into this core's cache)
   out.offset.resize(n + 1);
   out.offset[0] = 0;
   const bool renumbered = !old_index.empty();
@@ -278,7 +278,7 @@ void build_wall_list(const Particles& p, const std::vector<WallElementWorld>& el
   chunks.reset(ranges, n, nt);
   scratch.per_chunk.resize(chunks.count());
   // sized only: pass 1 writes every row's count (a serial fill would pull the whole array,
-  // written by the ranges' owners, into this core's cache: 40 us on two threads)
+  // written by the ranges' owners, into this core's cache)
   out.offset.resize(n + 1);
   out.offset[0] = 0;
   const bool renumbered = !old_index.empty();

@@ -27,7 +27,8 @@
 #include "dem/vec3.hpp"
 
 // The per-contact functions below are forced inline: GCC otherwise keeps step_bond out of line
-// in a large force loop, which measured ~20 % slower in tests/bonds/bench_bond_step.cpp.
+// in a large force loop, which was slower (tests/bonds/bench_bond_step.cpp; bench/RESULTS.md,
+// "Figures behind the code's design").
 #if defined(__GNUC__)
 #define THIXODEM_BOND_INLINE [[gnu::always_inline]] inline
 #else

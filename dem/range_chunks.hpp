@@ -6,8 +6,8 @@
 // into chunks, large at its front and small at its back; thread r takes its own range's chunks
 // from the front; a thread whose range is done takes the chunks left in another range from its
 // back. Almost every particle is then handled by the core that integrates it and computes its
-// contacts (a line written by the other core costs about 250 ns to read on the benchmark
-// machine, docs/DEM.md §5), and neither core idles while chunks are left (equal static ranges
+// contacts (a line written by the other core is slow to read: docs/DEM.md §5), and neither core
+// idles while chunks are left (equal static ranges
 // left the faster core waiting; dynamic chunks over the whole index range moved half of every
 // list to the other core's cache).
 //
@@ -63,7 +63,7 @@ void for_each_range(std::span<const std::uint32_t> bounds, std::size_t n, int th
 
 class RangeChunks {
  public:
-  static constexpr std::size_t kMinChunk = 32;  // particles: about 10 us of a list build
+  static constexpr std::size_t kMinChunk = 32;  // particles: far more work than a hand-out
   static constexpr std::size_t kShrink = 8;     // each chunk 1/kShrink of what is left
 
   // Ranges [bounds[r], bounds[r + 1]) of `n` particles; bounds that do not fit (ranges_fit:
@@ -74,8 +74,8 @@ class RangeChunks {
   // chunk (about 8 ln(len / kMinChunk) chunks per range, whatever its length). Halving instead
   // left the thief idle behind the owner's first chunk whenever a range held more than twice
   // its share of the sweep's work (the list build's cost is not the contact pass's, which cut
-  // the ranges: a falling cloud scans cells full of particles it does not touch): 99 us mean
-  // end-of-sweep gap vs 12 us.
+  // the ranges: a falling cloud scans cells full of particles it does not touch); the gaps at
+  // the end of the sweep: bench/RESULTS.md, "Figures behind the code's design".
   void reset(std::span<const std::uint32_t> bounds, std::size_t n, int ranges) {
     const auto nr = static_cast<std::size_t>(std::max(1, ranges));
     const bool given = ranges_fit(bounds, n, nr);

@@ -5,8 +5,8 @@
 // Why: the engine gives each thread a fixed range of particles for every sweep of a step, so a
 // particle's state and loads stay in the cache of the core that computes its contacts
 // (dem/world.hpp). Unbound, the kernel moves the two threads between the two CPUs and the
-// ranges' cache contents with them; on the benchmark machine binding took the 1 → 2 thread
-// speed-up of the standard scene from 1.28× to 1.51× (interleaved runs, bench/RESULTS.md).
+// ranges' cache contents with them; binding raised the 1 → 2 thread speed-up of the standard
+// scene clearly (interleaved runs, bench/RESULTS.md "Figures behind the code's design").
 //
 // A process-wide choice, made once by the program before its run (app/), never by the engine:
 // a library that rebinds its caller's threads would surprise an embedding program. The OpenMP

@@ -2,8 +2,9 @@
 // A thread's entry buffer, moved onto the thread's own stack while it fills it. Per-thread
 // buffers kept as std::vector<std::vector<T>> have their headers side by side in one cache
 // line, and every push_back writes its vector's header: two threads pushing into neighbouring
-// vectors bounce that line between their cores on every entry (measured on the list build:
-// the 2-thread candidate search did 1.34x the work of the 1-thread one). Moved back, capacity
+// vectors bounce that line between their cores on every entry (the 2-thread candidate search of
+// the list build did much more work than the 1-thread one: bench/RESULTS.md, "Figures behind
+// the code's design"). Moved back, capacity
 // and all, when the thread is done: no allocation.
 //
 //   ThreadLocalBuffer<std::uint32_t> local(per_thread[t]);   // cleared

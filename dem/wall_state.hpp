@@ -64,7 +64,8 @@ struct WallSetState {
 // The closest point on a cylinder band (a profile segment of constant radius: the beaker's wall,
 // a rotor's side) when x lies between the band's ends and off its surface and axis: straight
 // across, one square root and one division instead of the general segment's two of each (the
-// general case measured 4.9 % of the benchmark's time as an out-of-line call). Returns false
+// general case as an out-of-line call was a visible share of the benchmark's time,
+// bench/RESULTS.md "Figures behind the code's design"). Returns false
 // when the general case must decide (an end, the surface itself, the axis).
 inline bool cylinder_band_closest_point(const WallElementWorld& e, const WallSetState& s,
                                         const Vec3& x, Vec3& point, Vec3& normal,

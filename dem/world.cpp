@@ -23,9 +23,8 @@ bool finite(const Vec3& v) { return std::isfinite(v.x()) && std::isfinite(v.y())
 // The sweeps that move particles write x, v and ω of every particle of a range; the lines of
 // the range's first particles were read by the neighbouring range's contact pass (their
 // contact partners), so each such store first waits for the other core to give the line up.
-// Asking for the lines in write mode some particles ahead (PREFETCHW) overlaps those waits: the
-// sweep of the range with the shared lines took 0.066 → 0.031–0.048 s per 1000 steps of the
-// standard scene on two threads, and the one-thread sweep 5 % less (docs/DEM.md §8).
+// Asking for the lines in write mode some particles ahead (PREFETCHW) overlaps those waits
+// (the sweeps' times before and after: bench/RESULTS.md, "Figures behind the code's design").
 constexpr std::int64_t kPrefetchAhead = 24;  // particles: 9 cache lines of each Vec3 array
 inline void prefetch_for_write(Vec3* x, Vec3* v, Vec3* w, std::int64_t k, std::int64_t end) {
   const std::int64_t a = std::min(k + kPrefetchAhead, end - 1);
@@ -47,16 +46,6 @@ class PhaseClock {
   double t0_;
 };
 }  // namespace
-
-RangeBalance parse_range_balance(const std::string& text) {
-  if (text == "cost") return RangeBalance::cost;
-  if (text == "measured") return RangeBalance::measured;
-  throw std::invalid_argument("thread balance: expected cost or measured, got '" + text + "'");
-}
-
-const char* to_string(RangeBalance balance) {
-  return balance == RangeBalance::measured ? "measured" : "cost";
-}
 
 World::World(WorldConfig config, ContactParams particle_particle, ContactParams particle_wall)
     : config_(std::move(config)), pp_(particle_particle), pw_(particle_wall) {}
@@ -483,10 +472,7 @@ void World::initialize() {
   buffers_.force.assign(static_cast<std::size_t>(threads_), std::vector<Vec3>(p_.size(), Vec3::Zero()));
   buffers_.torque.assign(static_cast<std::size_t>(threads_), std::vector<Vec3>(p_.size(), Vec3::Zero()));
   thread_.assign(static_cast<std::size_t>(threads_), ThreadScratch{});
-  range_share_.assign(static_cast<std::size_t>(threads_), 1.0 / threads_);
-  balance_cost_.assign(static_cast<std::size_t>(threads_), 0.0);
-  balance_time_.assign(static_cast<std::size_t>(threads_), 0.0);
-  balance_steps_ = 0;
+  ranges_.reset(threads_);
   for (auto& ts : thread_) {
     ts.wall_force.assign(wall_defs_.size(), Vec3::Zero());
     ts.wall_torque.assign(wall_defs_.size(), Vec3::Zero());
@@ -517,11 +503,11 @@ void World::first_half_and_drift() {
   {
     double md2 = 0.0;
     // the contact pass's particle ranges: each particle's state and loads stay in the cache
-    // of the core that computes its contacts (a line fetched from the other core costs ≈ 250 ns
-    // on the benchmark machine, docs/DEM.md §8)
+    // of the core that computes its contacts (a line fetched from the other core is slow,
+    // docs/DEM.md §5)
     for (int r = omp_get_thread_num(); r < threads_; r += omp_get_num_threads()) {
-      const std::int64_t k_end = range_begin(r + 1);
-      for (std::int64_t k = range_begin(r); k < k_end; ++k) {
+      const std::int64_t k_end = ranges_.end(r);
+      for (std::int64_t k = ranges_.begin(r); k < k_end; ++k) {
         prefetch_for_write(x, v, w, k, k_end);
         if (clump[k] < 0) {
           kick(v[k], w[k], f[k], t[k], im[k], ii[k], h);
@@ -547,7 +533,7 @@ template <World::ReduceSweep sweep>
 void World::reduce_sweep() {
   const double dt = dt_.dt_s;
   const double h = 0.5 * dt;
-  // The contact pass leaves each particle's loads in its own range's buffer (pull_ghost_loads);
+  // The contact pass leaves each particle's loads in its own range's buffer (the ghost pull);
   // an extension's add_forces may write any buffer: then every buffer is summed.
   bool others = false;
   for (const StepExtension* e : extensions_) others = others || e->wrote_force_buffers();
@@ -575,11 +561,11 @@ void World::reduce_sweep() {
     std::size_t first_state = static_cast<std::size_t>(-1), first_load = static_cast<std::size_t>(-1);
     double md2 = 0.0;
     // the contact pass's particle ranges: each particle's state and loads stay in the cache
-    // of the core that computes its contacts (a line fetched from the other core costs ≈ 250 ns
-    // on the benchmark machine, docs/DEM.md §5)
+    // of the core that computes its contacts (a line fetched from the other core is slow,
+    // docs/DEM.md §5)
     for (int r = omp_get_thread_num(); r < threads_; r += omp_get_num_threads()) {
-      const std::int64_t k_end = range_begin(r + 1);
-      for (std::int64_t k = range_begin(r); k < k_end; ++k) {
+      const std::int64_t k_end = ranges_.end(r);
+      for (std::int64_t k = ranges_.begin(r); k < k_end; ++k) {
         prefetch_for_write(x, v, w, k, k_end);
         Vec3 f = m[k] * gvec + bf[r][k];
         Vec3 t = bt[r][k];
@@ -698,13 +684,14 @@ void World::middle_of_step() {
   // the measured balance: new shares every balance_interval_steps, applied by the rebuild if
   // one is due anyway, else by a new partition of the current lists
   const bool reshare = threads_ > 1 && config_.balance == RangeBalance::measured &&
-                       ++balance_steps_ >= config_.balance_interval_steps && rebalance_ranges();
+                       ranges_.interval_done(config_.balance_interval_steps) &&
+                       ranges_.rebalance(config_.balance_min_move);
   if (rebuild_requested_ || 2.0 * max_disp_ >= skin_ || max_disp_ + wall_disp >= skin_) {
     PhaseClock c(times_.neighbor_s);
     rebuild_lists(true);
   } else if (reshare) {
     PhaseClock c(times_.neighbor_s);
-    partition_ranges();
+    ranges_.partition(pairs_, wall_contacts_, buffers_);
   }
   {
     PhaseClock c(times_.contact_s);

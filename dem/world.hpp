@@ -7,12 +7,12 @@
 //              w.initialize();   // validates (SetupError), chooses Δt, builds lists
 //              w.advance(steps); // or step() one at a time; diagnostics between steps
 //
-// Threads: OpenMP over contiguous particle ranges (config.threads, 0 = OMP default). The contact
-// pass uses a half neighbour list with one force buffer per range reduced in range order, so
-// runs differ between thread counts only by the order of floating-point sums (rounding), and a
-// run with the cost balance (config.balance) is bit-identical for a fixed thread count; the
-// default measured balance moves the ranges after the threads' timings, so its repeats agree to
-// rounding (docs/DEM.md §5).
+// Threads: OpenMP over contiguous particle ranges (config.threads, 0 = OMP default;
+// dem/thread_ranges.hpp). The contact pass uses a half neighbour list with one force buffer per
+// range reduced in range order, so runs differ between thread counts only by the order of
+// floating-point sums (rounding), and a run with the default cost balance (config.balance) is
+// bit-identical for a fixed thread count; the measured balance moves the ranges after the
+// threads' timings, so its repeats agree to rounding (docs/DEM.md §5).
 #include <cstdint>
 #include <optional>
 #include <span>
@@ -26,16 +26,12 @@
 #include "dem/pair_list.hpp"
 #include "dem/particles.hpp"
 #include "dem/step_extension.hpp"
+#include "dem/thread_ranges.hpp"
 #include "dem/timestep.hpp"
 #include "dem/wall_state.hpp"
 #include "dem/walls.hpp"
 
 namespace thixodem::dem {
-
-enum class RangeBalance { cost, measured };
-// "cost" / "measured"; anything else is a std::invalid_argument naming the choices
-RangeBalance parse_range_balance(const std::string& text);
-const char* to_string(RangeBalance balance);
 
 struct WorldConfig {
   Vec3 gravity = Vec3(0.0, 0.0, -9.81);  // m/s²
@@ -46,13 +42,14 @@ struct WorldConfig {
   // rebuild too: the first one has no lists to find the ranges' edges by, docs/DEM.md §5)
   std::uint64_t reorder_interval_steps = 1000;
   int threads = 0;                              // 0 = omp_get_max_threads()
-  // How the particles are split between the threads (the contiguous ranges of every sweep):
-  // by the contact pass's cost (a run is then a pure function of its input for a given thread
-  // count), or measured — every balance_interval_steps each range's share follows its measured
-  // speed (cores that are not equally fast, as the virtual CPUs of a shared host often are:
-  // faster, but the summation order then depends on the timings, so repeats agree only to
+  // How the particles are split between the threads (the contiguous ranges of every sweep,
+  // dem/thread_ranges.hpp): by the contact pass's cost (the default: a run is then a pure
+  // function of its input for a given thread count, repeats and restarts bit for bit), or
+  // measured — every balance_interval_steps each range's share follows its measured speed
+  // (cores that are not equally fast, as the virtual CPUs of a shared host often are: faster
+  // there, but the summation order then depends on the timings, so repeats agree only to
   // rounding). One thread: no ranges to balance.
-  RangeBalance balance = RangeBalance::measured;
+  RangeBalance balance = RangeBalance::cost;
   std::uint64_t balance_interval_steps = 100;
   double balance_min_move = 0.002;  // new shares that move none by this much keep the partition
   double overlap_tolerance = 1e-3;  // initial overlap allowed, as a fraction of the smaller radius
@@ -90,7 +87,7 @@ struct EnergyReport {
 
 // Wall-clock seconds spent in each part of the step since initialize() (LAMMPS's timing
 // breakdown): where a run's time goes and what a thread count changes. Four clock reads per
-// step (≈ 0.1 µs against the ≈ 100 µs of a step of the benchmark scene).
+// step, negligible against a step.
 struct PhaseTimes {
   double integrate_s = 0.0;   // half-kicks, drift, the reduction of the thread buffers, NaN check
   double neighbor_s = 0.0;    // list rebuilds: binning, renumbering, new lists
@@ -162,10 +159,10 @@ class World {
   double skin_m() const { return skin_; }
   int threads() const { return threads_; }
   // the threads' shares of the contact pass cost (equal, or as the measured balance set them)
-  const std::vector<double>& range_shares() const { return range_share_; }
+  const std::vector<double>& range_shares() const { return ranges_.shares(); }
   // the threads' particle ranges (every sweep): range r is [pass_ranges()[r], pass_ranges()[r + 1])
-  std::span<const std::uint32_t> pass_ranges() const { return pass_begin_; }
-  std::uint64_t rebalance_count() const { return rebalances_; }
+  std::span<const std::uint32_t> pass_ranges() const { return ranges_.bounds(); }
+  std::uint64_t rebalance_count() const { return ranges_.rebalances(); }
   const ContactParams& particle_params() const { return pp_; }
   const ContactParams& wall_params() const { return pw_; }
   const Particles& particles() const { return p_; }
@@ -289,37 +286,7 @@ class World {
   std::vector<std::uint32_t> index_of_id_;
   std::vector<std::uint32_t> bonded_entries_;  // per particle: its pair entries in state bonded
   std::size_t bonded_total_ = 0;               // Σ bonded_entries_ (0: nothing to recount)
-  std::vector<std::uint32_t> pass_begin_;  // particle ranges, one per thread (all sweeps)
-  std::int64_t range_begin(int r) const { return pass_begin_[static_cast<std::size_t>(r)]; }
-  // ghost_[b]: the particles outside range b whose loads range b's contact pass writes (its
-  // owners' partners across the range boundary), sorted; ghost s of range b has load slot
-  // N + s in buffer b (the buffer's tail past the particles), and load_j_ gives each list entry
-  // its partner's load slot (the partner's index, or N + s across the boundary). After the
-  // pass each range adds the tail slots of its particles into its own entries, so the
-  // reduction reads one buffer per particle (all of them only when extensions write the
-  // buffers too), and a range's writes never touch a line of another range's particles.
-  std::vector<std::vector<std::uint32_t>> ghost_;
-  std::vector<std::uint32_t> load_j_;
-  void build_ghost_lists();
-  void pull_ghost_loads(int range);
-  // the renumbering's order with each range's edge particles grouped at its ends
-  void group_range_edges(std::vector<std::pair<std::uint64_t, std::uint32_t>>& keyed) const;
-  double pass_cost(std::size_t i) const {  // the contact pass's work for particle i
-    return 1.0 + (pairs_.offset[i + 1] - pairs_.offset[i]) +
-           2.0 * (wall_contacts_.offset[i + 1] - wall_contacts_.offset[i]);
-  }
-  double total_pass_cost() const {
-    return static_cast<double>(p_.size()) + static_cast<double>(pairs_.entries()) +
-           2.0 * static_cast<double>(wall_contacts_.entries());
-  }
-  void partition_ranges();
-  void sum_range_costs();  // range_cost_ from pass_begin_
-  bool rebalance_ranges();
-  std::vector<double> range_share_;   // fraction of the total pass cost given to each range
-  std::vector<double> range_cost_;    // pass cost of each range as partitioned
-  std::vector<double> balance_cost_;  // Σ over steps since the last rebalance: range cost
-  std::vector<double> balance_time_;  // and its contact pass's wall-clock time, s
-  std::uint64_t balance_steps_ = 0, rebalances_ = 0;
+  ThreadRanges ranges_;  // the threads' particle ranges of every sweep, their ghost lists
   ForceBuffers buffers_;
   struct alignas(64) ThreadScratch {
     double max_disp2 = 0.0;
@@ -331,10 +298,7 @@ class World {
     std::vector<std::uint32_t> wall_count;
     std::vector<std::uint32_t> candidates, candidate_owner;
     std::vector<double> geometry;
-    std::vector<std::uint32_t> ghost_slot;     // build_ghost_lists: slot of each ghost, else kNoSlot
-    std::vector<std::uint32_t> cross_entries;  // build_ghost_lists: entries with a ghost partner
   };
-  static constexpr std::uint32_t kNoSlot = 0xFFFFFFFFU;
   std::vector<ThreadScratch> thread_;
   TimeStepInfo dt_;
   PhaseTimes times_;

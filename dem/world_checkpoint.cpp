@@ -137,7 +137,7 @@ WorldCheckpoint World::checkpoint() const {
   c.wall_contacts = wall_contacts_;
   c.x_at_build = x_at_build_;
   c.index_of_id = index_of_id_;
-  c.pass_begin = pass_begin_;
+  c.pass_begin.assign(ranges_.bounds().begin(), ranges_.bounds().end());
   c.walls.resize(wall_state_.size());
   for (std::size_t k = 0; k < wall_state_.size(); ++k) {
     const WallSetState& s = wall_state_[k];
@@ -230,24 +230,10 @@ void World::restore(const WorldCheckpoint& c) {
   lost_.clear();
   max_disp_ = 0.0;  // recomputed by the next drift
 
-  range_share_.assign(static_cast<std::size_t>(threads_), 1.0 / threads_);
-  std::fill(balance_cost_.begin(), balance_cost_.end(), 0.0);  // nothing measured on these ranges yet
-  std::fill(balance_time_.begin(), balance_time_.end(), 0.0);
-  balance_steps_ = 0;
-  if (c.threads == threads_ && c.pass_begin.size() == static_cast<std::size_t>(threads_) + 1) {
-    pass_begin_ = c.pass_begin;  // the same summation order as the run that wrote it
-    // the cost balance cuts every later partition at equal shares again; a measured one goes
-    // on from the shares those ranges represent
-    sum_range_costs();
-    const double total = total_pass_cost();
-    if (config_.balance == RangeBalance::measured && total > 0.0)
-      for (std::size_t r = 0; r < range_cost_.size(); ++r) range_share_[r] = range_cost_[r] / total;
-    build_ghost_lists();
-  } else {
-    partition_ranges();  // another thread count: equal shares over the restored lists
-  }
-  // between steps the thread buffers' particle entries are zero (the reduction clears them; the
-  // ghost tails are cleared by the pass that fills them) and no fault is pending
+  // the same summation order as the run that wrote it (same thread count), else a new cut
+  ranges_.restore(c.threads == threads_ ? std::span<const std::uint32_t>(c.pass_begin)
+                                        : std::span<const std::uint32_t>(),
+                  config_.balance, pairs_, wall_contacts_, buffers_);
   derive_classes();  // the class follows the restored topology (World is its one writer)
   for (auto& b : buffers_.force) std::fill(b.begin(), b.end(), Vec3::Zero());
   for (auto& b : buffers_.torque) std::fill(b.begin(), b.end(), Vec3::Zero());

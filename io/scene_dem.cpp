@@ -230,9 +230,9 @@ DemScene read_dem_scene(const TomlDocument& doc) {
   c.threads = static_cast<int>(root.integer_or(
       "threads", 0, NumberRange::closed(0, 64).described_as("0 (all cores) to 64")));
   // how the particles are split between the threads (dem::WorldConfig::balance); a scene
-  // runs with the measured balance unless it asks for bit-identical repeats
+  // runs with the cost balance (bit-identical repeats) unless it asks for the measured one
   c.balance = dem::parse_range_balance(
-      root.string_or("thread_balance", "measured", {"cost", "measured"}));
+      root.string_or("thread_balance", "cost", {"cost", "measured"}));
   const auto seed = static_cast<std::uint64_t>(root.integer_or("seed", 1, NumberRange::non_negative()));
   c.gravity = vec3(root.optional_numbers("gravity_m_per_s2", NumberRange::any(), 3)
                        .value_or(std::vector<double>{0.0, 0.0, -9.81}));

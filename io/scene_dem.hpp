@@ -5,7 +5,7 @@
 //
 //   top level        name, dt_s | (automatic: dt_safety × critical), steps | duration_s,
 //                    snapshot_interval_s, timeseries_interval_s, threads,
-//                    thread_balance = "measured" (default) | "cost", seed,
+//                    thread_balance = "cost" (default) | "measured", seed,
 //                    (see also [output] checkpoint_interval_s)
 //                    gravity_m_per_s2, skin_mm, overlap_tolerance, reorder_interval_steps,
 //                    domain_min_mm / domain_max_mm

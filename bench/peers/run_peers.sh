@@ -96,7 +96,7 @@ function tri(ax,ay,az, bx,by,bz, cx,cy,cz,   ux,uy,uz,vx,vy,vz,nx,ny,nz,l) {
 # about z at t = 1 s in N m (nan without a rotor or with fewer than 10000 steps)
 run_ours() {  # scene workers -> "pps top_z_mm torque"
   local out
-  out="$(OMP_NUM_THREADS="$2" $(placement "$2") "$thixodem" bench dem --json --scene "$1" --threads "$2" --steps "$steps")"
+  out="$(OMP_NUM_THREADS="$2" $(placement "$2") "$thixodem" bench dem --json --scene "$1" --threads "$2" --balance measured --steps "$steps")"
   "$py" -c 'import json,sys; j=json.loads(sys.argv[1]); print(j["particle_steps_per_s"], j["top_z_mm"], j.get("rotor_torque_z_at_1s_Nm", float("nan")))' "$out"
 }
 
@@ -125,7 +125,7 @@ print(atoms * n / t, 1e3 * float(z.group(1)) if z else nan, float(tq.group(1)) i
 
 echo "DEM benchmark, $steps steps, same packing everywhere; machine: $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg)"
 awk '{ exit !($1 >= 1.5) }' /proc/loadavg && echo "warning: load average >= 1.5: other work competes for the cores, the figures are not comparable with quiet runs" >&2
-echo "thixodem: $("$thixodem" --version); threads bound to CPUs when they fill them, thread balance measured (the defaults)"
+echo "thixodem: $("$thixodem" --version); threads bound to CPUs when they fill them (the default), thread balance measured (the fastest on unequal cores; the default is cost)"
 [[ -n "$one_cpu" ]] && echo "one-worker runs of every code on CPU $one_cpu (taskset)"
 echo "particle-steps/s of the stepping loop; x = thixodem / peer; top z = top particle centre at the end;"
 echo "T(1 s) = torque on the rotor about z at t = 1 s (N m), thixodem / LAMMPS / LIGGGHTS"

@@ -1,11 +1,14 @@
 // The measured balance of the thread ranges (WorldConfig::balance = measured): the rule that
 // turns measured pass times into shares (dem/range_balance.hpp), and a World whose ranges move
 // while it runs — also between list rebuilds and across a checkpoint — computing the same
-// physics as one thread, to rounding.
+// physics as one thread, to rounding; and the default cost balance repeating and restarting
+// bit for bit.
 #include <catch2/catch.hpp>
 
 #include <algorithm>
 #include <array>
+#include <cstring>
+#include <memory>
 #include <vector>
 
 #include "dem/range_balance.hpp"
@@ -149,4 +152,34 @@ TEST_CASE("measured balance: a restored checkpoint goes on from the ranges it st
   one->advance(300);
   resumed->advance(150);
   CHECK(worst_position_difference(*one, *resumed) < 1e-9);
+}
+
+TEST_CASE("cost balance, the default: two threads repeat bit for bit and restart bit for bit") {
+  REQUIRE(WorldConfig{}.balance == RangeBalance::cost);
+  StandardScene s;
+  s.particles = 500;
+  auto run = [&](std::uint64_t steps) {
+    auto w = std::make_unique<World>(standard_config(s, 2), s.contact, s.contact);  // default balance
+    populate_standard_world(*w, s);
+    w->initialize();
+    w->advance(steps);
+    return w;
+  };
+  const auto a = run(1200), b = run(1200);
+  REQUIRE(a->threads() == 2);
+  CHECK(a->rebalance_count() == 0);
+  CHECK(a->range_shares() == std::vector<double>{0.5, 0.5});
+  CHECK(std::memcmp(a->particles().x.data(), b->particles().x.data(), a->particles().size() * sizeof(Vec3)) == 0);
+  CHECK(std::memcmp(a->particles().v.data(), b->particles().v.data(), a->particles().size() * sizeof(Vec3)) == 0);
+  // a checkpoint after 700 steps, restored into a fresh world, continues to the same bits
+  const auto c = run(700);
+  const WorldCheckpoint ck = c->checkpoint();
+  auto d = std::make_unique<World>(standard_config(s, 2), s.contact, s.contact);
+  populate_standard_world(*d, s);
+  d->initialize();
+  d->restore(ck);
+  d->advance(500);
+  CHECK(d->step_count() == a->step_count());
+  CHECK(std::memcmp(a->particles().x.data(), d->particles().x.data(), a->particles().size() * sizeof(Vec3)) == 0);
+  CHECK(std::memcmp(a->particles().omega.data(), d->particles().omega.data(), a->particles().size() * sizeof(Vec3)) == 0);
 }
