@@ -9,6 +9,7 @@ add_executable(thixodem
   cmd_bench_dem.cpp
 )
 target_link_libraries(thixodem PRIVATE
-  thixodem_kinetics thixodem_dem thixodem_coupling thixodem_io CLI11::CLI11 thixodem_warnings)
+  thixodem_kinetics thixodem_dem thixodem_coupling thixodem_io thixodem_bench_support CLI11::CLI11
+  thixodem_warnings)
 # Bundled scenes are found relative to the source tree when run from a build directory.
 target_compile_definitions(thixodem PRIVATE THIXODEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

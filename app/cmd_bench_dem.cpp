@@ -1,8 +1,8 @@
 // `thixodem bench dem [--threads N] [--pin-threads M] [--balance measured|cost] [--steps S] [--json]
 //                    [--scene settle|rotor] [--bonded ...]`
 //
-// The DEM throughput benchmark of issue 3 (never a ctest test): the standard scene of
-// shared/notes/bench-scene.md exactly as dem/standard_scenes.hpp builds it (5903 spheres,
+// The DEM throughput benchmark (never a ctest test): the standard scene of
+// shared/notes/bench-scene.md exactly as bench/support/standard_scene.hpp builds it (5903 spheres,
 // radii 1.5-3.0 mm, seed 20240611, 50 mm beaker, k_n 1200 N/m, k_s 200 N/m, friction 0.2,
 // C_n 0.28, dt 1e-4 s, skin 1 mm; the rotor variant adds a 10 mm closed cylinder at 10 rpm).
 // Only the stepping loop is timed (packing and World::initialize are reported apart). Prints
@@ -13,7 +13,7 @@
 // starts every code from this same packing.
 //
 // --bonded: settle --settle-steps steps unbonded, bond every touching pair
-// (dem::bond_all_touching_pairs, Table 4 series-1 rest stiffness k_n 1000, k_s 400 N/m, l 0.5,
+// (bench::bond_all_touching_pairs, Table 4 series-1 rest stiffness k_n 1000, k_s 400 N/m, l 0.5,
 // unbreakable so that the bond count stays fixed while timed), stiffen them to --bond-k-n,
 // --bond-k-s if asked (e.g. 4966/1705 N/m, the end of Eqs 16-17), then time --steps steps. The
 // bonds raise the critical step's frequency: Δt stays the scene's 1e-4 s while that is at most
@@ -42,7 +42,8 @@
 
 #include "app/commands.hpp"
 #include "app/thread_options.hpp"
-#include "dem/standard_scenes.hpp"
+#include "bench/support/bonding.hpp"
+#include "bench/support/standard_scene.hpp"
 #include "dem/thread_affinity.hpp"
 #include "dem/world.hpp"
 #include "io/atomic_file.hpp"
@@ -86,8 +87,8 @@ double seconds_since(clock_type::time_point t0) {
   return std::chrono::duration<double>(clock_type::now() - t0).count();
 }
 
-std::string lammps_data_text(const dem::StandardScene& s) {
-  const auto packed = dem::random_loose_packing(dem::standard_packing(s));
+std::string lammps_data_text(const bench::StandardScene& s) {
+  const auto packed = dem::random_loose_packing(bench::standard_packing(s));
   std::string out;
   char line[256];
   std::snprintf(line, sizeof line,
@@ -111,7 +112,7 @@ std::string lammps_data_text(const dem::StandardScene& s) {
 }
 
 int run_bench(const BenchArgs& a) {
-  dem::StandardScene s;
+  bench::StandardScene s;
   s.rotor = a.scene == "rotor";
   if (!a.lammps_data.empty()) {
     io::write_text_atomically(a.lammps_data, lammps_data_text(s));
@@ -119,10 +120,10 @@ int run_bench(const BenchArgs& a) {
     return 0;
   }
   const auto t_setup = clock_type::now();
-  dem::WorldConfig config = dem::standard_config(s, a.threads);
+  dem::WorldConfig config = bench::standard_config(s, a.threads);
   config.balance = dem::parse_range_balance(a.balance);
   dem::World w(config, s.contact, s.contact);
-  dem::populate_standard_world(w, s);
+  bench::populate_standard_world(w, s);
   const double inf = std::numeric_limits<double>::infinity();
   std::unique_ptr<dem::BondNetwork> net;
   if (a.bonded) {
@@ -142,7 +143,7 @@ int run_bench(const BenchArgs& a) {
     settle_s = seconds_since(t0);
     // create_bonds and set_bond_stiffness re-check Δt (World::recheck_time_step): a Δt above
     // the bonded critical step would be refused, so lower it first where the target needs it
-    bonds = dem::bond_all_touching_pairs(w, *net);
+    bonds = bench::bond_all_touching_pairs(w, *net);
     const double crit = net->critical_time_step_with(w, a.bond_k_n, a.bond_k_s);
     if (w.dt_s() > 0.5 * crit) w.set_time_step(0.5 * crit);
     if (a.bond_k_n != net->law().k_n || a.bond_k_s != net->law().k_s)

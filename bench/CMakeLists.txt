@@ -1,2 +1,3 @@
 # Benchmarks: separate executables/commands, never ctest tests.
-add_subdirectory(dem)  # D: DEM engine benchmarks (bench/dem/CMakeLists.txt)
+add_subdirectory(support)  # the standard scene and bonding helpers (benchmarks, tests)
+add_subdirectory(dem)      # DEM engine benchmarks (bench/dem/CMakeLists.txt)

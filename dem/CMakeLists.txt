@@ -14,12 +14,11 @@ add_library(thixodem_dem STATIC
   world_diagnostics.cpp
   world_checkpoint.cpp     # checkpoint / restore of the whole world state (bit-identical restart)
   contact_pass.cpp
-  standard_scenes.cpp
-  parallel_bond.cpp        # issue 4: parallel bond law (docs/BONDS_CLUMPS.md)
-  clump_body.cpp           # issue 4: rigid clump body (inertia, quaternion, NO_SQUISH)
-  bond_network.cpp         # issue 4: the bonds as a StepExtension (break queue, fallback)
+  parallel_bond.cpp        # parallel bond law (docs/BONDS_CLUMPS.md)
+  clump_body.cpp           # rigid clump body (inertia, quaternion, NO_SQUISH)
+  bond_network.cpp         # the bonds as the world's BondedLaw (kernel, break queue, operations)
   thread_affinity.cpp      # binding OpenMP threads to CPUs (called by the program, not the engine)
-  clump_system.cpp         # issue 4: the clumps as a StepExtension (merge, member motion)
+  clump_system.cpp         # the clumps as a StepExtension (merge, member motion)
 )
 target_include_directories(thixodem_dem PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(thixodem_dem PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX PRIVATE thixodem_warnings)

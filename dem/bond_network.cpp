@@ -524,17 +524,4 @@ void BondNetwork::restore(World& world, const BondNetworkCheckpoint& c) {
   seen_rebuild_ = world.rebuild_count();
 }
 
-// ---------------------------------------------------------------------------------------------
-
-std::size_t bond_all_touching_pairs(World& world, BondNetwork& network) {
-  const Particles& p = world.particles();
-  std::vector<IdPair> pairs;
-  for (const ContactInfo& c : world.contacts()) {
-    if (!(c.overlap > 0.0) || c.state != PairState::dispersed) continue;
-    if (same_clump(p, c.i, c.j)) continue;
-    pairs.push_back({c.id_i, c.id_j});
-  }
-  return network.create_bonds(world, pairs).created;
-}
-
 }  // namespace thixodem::dem

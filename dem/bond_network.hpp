@@ -134,9 +134,10 @@ struct BondNetworkCheckpoint {
   std::vector<BondEndRecord> log;
 };
 
-// The break test of the bond pass: bond_break_mode(b, law) != none without a square root or a
-// division (dem/parallel_bond.hpp's form still takes |M_s| and |F_s|, whose two roots were a
-// noticeable share of the pass, bench/RESULTS.md "Figures behind the code's design"):  σ ≥ σ_c ⟺ 4|M_s| ≥ X = (σ_c A + F_n) R̄,  τ ≥ τ_c ⟺ |F_s| R̄ ≥ Y = τ_c A R̄ − 2|M_n|,
+// The break test in the contact pass: bond_break_mode(b, law) != none without a square root or
+// a division (dem/parallel_bond.hpp's form still takes |M_s| and |F_s|, whose two roots were a
+// noticeable share of the pass, bench/RESULTS.md "Figures behind the code's design"):
+//   σ ≥ σ_c ⟺ 4|M_s| ≥ X = (σ_c A + F_n) R̄,  τ ≥ τ_c ⟺ |F_s| R̄ ≥ Y = τ_c A R̄ − 2|M_n|,
 // each true when its right side is ≤ 0, else compared squared. The two forms agree except
 // within rounding of the threshold; end_of_step applies a queued break only if
 // bond_break_mode confirms it (a bond left then is tested again the next step).
@@ -268,10 +269,6 @@ class BondNetwork final : public BondedLaw {
   BondPassPolicy policy_;           // the contact pass's view of this step (begin_contact_pass)
   std::uint64_t seen_rebuild_ = 0;  // World::rebuild_count() already handled
 };
-
-// For `thixodem bench dem --bonded` and tests: bonds every pair that touches now (overlap > 0,
-// dispersed, not in one clump). Returns the number of bonds created.
-std::size_t bond_all_touching_pairs(World& world, BondNetwork& network);
 
 // Upper bound of the highest angular frequency of a bonded pair whose contact springs (k_c_n,
 // k_c_s, N/m) act in parallel with the bond (dem/parallel_bond.hpp bond_max_angular_frequency

@@ -22,7 +22,7 @@
 //  * ξ is rotated rather than projected: projecting (ξ − (ξ·n)n) shrinks the stored spring
 //    each time the contact plane turns, a silent loss of elastic energy that depends on the
 //    time step; rescaling to the old length is the "rotated into the current tangent plane"
-//    rule of the issue (first-order in the rotation, exact in length).
+//    rule (first-order in the rotation, exact in length).
 //  * On slip the spring is set to the Coulomb force alone (ξ = −F_t/k_s), not to
 //    −(F_t + c_s v_t)/k_s, and capped at its trial length (the length before the reset): the
 //    spring then never stores more elastic energy than the friction limit allows,

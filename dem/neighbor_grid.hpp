@@ -3,8 +3,11 @@
 //
 // CellGrid bins particle centres into cubic cells no smaller than the largest pair cut-off
 // (2 r_max + skin), so every pair within reach lies in the same or one of the 26 neighbouring
-// cells. Binning is a stable counting sort (O(N)); the same sort gives the spatial order used to
-// renumber particles for cache locality (cell by cell, x fastest, then y, then z).
+// cells. Binning is a stable counting sort (O(N)) by cell index (x fastest, then y, then z).
+// The renumbering for cache locality does not use that order: World's rebuild
+// (dem/world_lists.cpp) sorts the particles by the Morton (Z-order) code of their cells and,
+// with several threads, groups each range's edge particles at its ends
+// (ThreadRanges::group_edges).
 // Centres outside the grid box are clamped into the border cells: that keeps the search
 // correct (clamping never separates two cells that were neighbours), only slower.
 //

@@ -1,17 +1,19 @@
 #pragma once
 // "One geometry, a law chosen per pair state, per-contact history owned by the law."
 //
-// The contact pass (dem/contact_pass.cpp) computes the sphere–sphere geometry of every listed
-// pair once and dispatches on the entry's PairState with a switch — no virtual call:
+// The contact pass (dem/contact_pass_kernel.hpp) computes the sphere–sphere geometry of every
+// listed pair once and dispatches on the entry's PairState with a switch — no virtual call:
 //   dispersed  → the viscous damping contact (dem/contact_law_viscous.hpp), while δ > 0;
 //   bonded     → the viscous contact while touching, exactly as a dispersed pair (PFC-2004: the
-//                bond acts in parallel with the contact springs) PLUS the BondedLaw policy, every
-//                step, touching or not (the list keeps bonded pairs at any distance); both in a
-//                sweep of their own after the dispersed pairs' (dem/contact_pass.cpp);
+//                bond acts in parallel with the contact springs) PLUS the bonded law's policy,
+//                every step, touching or not (the list keeps bonded pairs at any distance);
+//                both in a sweep of their own after the dispersed pairs';
 //   same_clump → nothing (such pairs are dropped from the list at the next rebuild).
-// The bonded-pair law is a compile-time policy of the pass (a template parameter), so the
-// parallel bond of issue 4 (dem/parallel_bond.hpp: step_bond / bond_stress) is inlined into
-// the loop. A policy has
+// The bonded-pair law is a compile-time policy of the pass (a template parameter of
+// pass_range), so a law such as the parallel bond (dem/bond_network.hpp BondPassPolicy over
+// dem/parallel_bond.hpp's step_bond) is inlined into the loop; the law registered with the world
+// (World::set_bonded_law, dem/bonded_law.hpp) hands the engine that instantiation once per
+// step. A policy has
 //     static constexpr bool active;
 //     void apply(std::int32_t law_slot, const PairKinematics& k, int buffer, PairLoad& out);
 // law_slot is the list entry's slot (dem/pair_list.hpp), carried across rebuilds; `buffer` is

@@ -15,7 +15,7 @@
 //   touching  the pair was in contact at the last evaluation (history valid)
 //   xi        tangential spring of the viscous law, j relative to i, m
 //   law_slot  index into the storage of a law that keeps more history than ξ (a parallel bond,
-//             issue 4); −1 = none. The list carries the slot across rebuilds; the law owns what
+//             dem/bond_network.hpp); −1 = none. The list carries the slot across rebuilds; the law owns what
 //             the slot points to.
 //   sqrt_m_eff √(m_i m_j/(m_i + m_j)), kg^½, filled at each build (masses are constant between
 //             builds): the dashpots need it and it saves a division and a square root per

@@ -1,5 +1,5 @@
 #pragma once
-// The seam through which bonds and clumps (issue 4), and the coupling layer, take part in a
+// The seam through which bonds and clumps, and the coupling layer, take part in a
 // time step without the engine knowing them. One virtual call per hook per STEP (never per
 // contact): a hook that loops over thousands of bonds does so inside its own, inlined code.
 //
@@ -10,13 +10,16 @@
 //                                   (Particles::x, v, omega of every member)
 //   4. neighbour lists rebuilt if stale (on_reorder(old_index) if particles were renumbered;
 //      lost_pairs() then lists state-carrying pairs that fell out of reach)
-//   5. contact pass: every listed pair and wall contact, force/torque into per-thread buffers
-//   6. add_forces(world, buffers) — e.g. a bond pass over its own list (thread-safe: write to
+//   5. contact pass: every listed pair and wall contact, force/torque into per-thread buffers;
+//      the bonded pairs get the registered bonded law (dem/bonded_law.hpp: its
+//      begin_contact_pass is called first, its policy is inlined into the pass)
+//   6. add_forces(world, buffers) — loads of the extension's own (thread-safe: write to
 //                                   buffers.force[thread]/torque[thread] of your thread only)
 //   7. reduction: Particles::force/torque = Σ buffers + m g;  free particles
 //      v += ½Δt F/m, ω += ½Δt T/I;  NaN/Inf check
 //   8. after_kick(world)          — clump bodies gather member loads and kick, set member v, ω
-//   9. end_of_step(world)         — apply queued topology changes (bond breaks, merges)
+//   9. end_of_step(world)         — apply queued topology changes (the bond breaks queued in
+//                                   the pass); merges and bond creation happen between steps
 #include <cstdint>
 #include <limits>
 #include <span>

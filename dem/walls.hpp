@@ -99,7 +99,7 @@ WallSet make_facets(std::string name, const std::vector<Vec3>& vertices,
                     const std::vector<std::array<std::uint32_t, 3>>& triangles);
 // A disc rotor (the B-type viscometer's #3 disc) as a closed prism of `sides` sides: top and
 // bottom faces (sides triangles each) and the rim (2·sides triangles) = 4·sides facets; 8 sides
-// give the 32 elements of the issue. Centred at `centre`, faces ⊥ axis, circumradius `radius`.
+// give the viscometer rotor's 32 elements. Centred at `centre`, faces ⊥ axis, circumradius `radius`.
 WallSet make_disc_rotor(std::string name, const Vec3& centre, const Vec3& axis, double radius,
                         double thickness, int sides);
 

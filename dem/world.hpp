@@ -140,7 +140,8 @@ class World {
   void set_bonded_law(BondedLaw* law);
   BondedLaw* bonded_law() const { return bonded_law_; }
   // Validates everything (SetupError with a clear message), chooses and checks Δt, sets up the
-  // grid, renumbers particles in cell order, builds the lists and evaluates the forces at t = 0.
+  // grid, renumbers particles in Morton order of the cells, builds the lists and evaluates the
+  // forces at t = 0.
   void initialize();
   bool initialized() const { return initialized_; }
 

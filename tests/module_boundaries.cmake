@@ -4,7 +4,8 @@
 # headers (the contact pass knows the BondedLaw interface of dem/bonded_law.hpp, the step
 # knows StepExtension), and no dem/ source looks an object's type up with dynamic_cast.
 set(bad "")
-foreach(pair "kinetics;dem" "dem;kinetics" "kinetics;coupling" "dem;coupling" "kinetics;io" "dem;io")
+foreach(pair "kinetics;dem" "dem;kinetics" "kinetics;coupling" "dem;coupling" "kinetics;io" "dem;io"
+             "kinetics;bench" "dem;bench")
   list(GET pair 0 module)
   list(GET pair 1 forbidden)
   file(GLOB_RECURSE srcs ${SOURCE_DIR}/${module}/*.hpp ${SOURCE_DIR}/${module}/*.cpp)

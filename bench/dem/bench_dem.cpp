@@ -1,5 +1,5 @@
 // bench_dem: the engine side of the standard benchmark scene (shared/notes/bench-scene.md,
-// dem/standard_scenes.hpp), standalone (no CLI11, no io): used by bench/peers/run_peers.sh so
+// bench/support/standard_scene.hpp), standalone (no CLI11, no io): used by bench/peers/run_peers.sh so
 // that the peer comparison does not depend on the rest of the application.
 //
 //   bench_dem [--threads N] [--steps S] [--rotor] [--json]
@@ -18,9 +18,10 @@
 #include <numbers>
 #include <string>
 
-#include "dem/standard_scenes.hpp"
+#include "bench/support/standard_scene.hpp"
 
 using namespace thixodem::dem;
+using namespace thixodem::bench;
 
 namespace {
 
@@ -36,7 +37,7 @@ bool write_lammps_data(const StandardScene& s, const char* path) {
   if (!f) return false;
   const auto spheres = random_loose_packing(standard_packing(s));
   const double R = s.beaker_radius_m + 0.01;
-  std::fprintf(f, "thixodem standard settle scene (dem/standard_scenes.hpp), SI units\n\n");
+  std::fprintf(f, "thixodem standard settle scene (bench/support/standard_scene.hpp), SI units\n\n");
   std::fprintf(f, "%zu atoms\n1 atom types\n\n", spheres.size());
   std::fprintf(f, "%.6f %.6f xlo xhi\n%.6f %.6f ylo yhi\n%.6f %.6f zlo zhi\n\n", -R, R, -R, R, -0.01,
                s.beaker_height_m + 0.01);

@@ -1,5 +1,5 @@
-// bench_dem_scaling: the engine's cost per particle-step from 1e3 to 1e6 particles (issue 3:
-// "Cost grows as O(N)"). The same local physics at every size: a loose random packing (solid
+// bench_dem_scaling: the engine's cost per particle-step from 1e3 to 1e6 particles (the cost
+// must grow as O(N)). The same local physics at every size: a loose random packing (solid
 // fraction ~0.3, radii 1.5–3 mm, the benchmark's springs) 30 mm deep in a square box whose side
 // grows with √N, falling and settling for `steps` steps of 1e-4 s (a bed 15 mm deep at rest).
 // With the same work per particle, constant ns per particle-step means O(N).

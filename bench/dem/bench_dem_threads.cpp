@@ -1,4 +1,4 @@
-// bench_dem_threads: the 1 → N thread speed-up of the standard scene (dem/standard_scenes.hpp),
+// bench_dem_threads: the 1 → N thread speed-up of the standard scene (bench/support/standard_scene.hpp),
 // measured so that a shared, noisy machine still gives a fair ratio: several worlds in one
 // process, advanced in turn in blocks of the same steps (the worlds follow the same trajectory
 // to rounding, so block k costs the same work in each), each block timed on its own. The ratio
@@ -32,10 +32,11 @@
 #include <thread>
 #include <vector>
 
-#include "dem/standard_scenes.hpp"
+#include "bench/support/standard_scene.hpp"
 #include "dem/thread_affinity.hpp"
 
 using namespace thixodem::dem;
+using namespace thixodem::bench;
 
 namespace {
 

@@ -1,5 +1,5 @@
-# Parallel bonds and rigid clumps (issue 4): the components (phase 1) and their engine
-# integration (phase 2). docs/BONDS_CLUMPS.md.
+# Parallel bonds and rigid clumps: the components (parallel_bond, clump_body) and their engine
+# integration (bond_network, clump_system, the particle class). docs/BONDS_CLUMPS.md.
 add_executable(test_bonds
   test_bond_law.cpp
   test_bond_rotation.cpp
@@ -11,7 +11,7 @@ add_executable(test_bonds
   test_engine_clumps.cpp
   test_engine_checkpoint.cpp
   test_particle_class.cpp)
-target_link_libraries(test_bonds PRIVATE thixodem_io thixodem_dem
+target_link_libraries(test_bonds PRIVATE thixodem_io thixodem_dem thixodem_bench_support
                       Catch2::Catch2WithMain thixodem_warnings)
 catch_discover_tests(test_bonds TEST_PREFIX "bonds: ")
 # Eigen's 12x12 eigen-solver, built for AVX-512 (THIXODEM_NATIVE), trips GCC 12's false
@@ -24,4 +24,4 @@ target_link_libraries(bench_bond_step PRIVATE thixodem_dem thixodem_warnings)
 
 # Bonded / unbonded speed of the standard bench scene (not a test; --target bench_bonded_scene).
 add_executable(bench_bonded_scene EXCLUDE_FROM_ALL bench_bonded_scene.cpp)
-target_link_libraries(bench_bonded_scene PRIVATE thixodem_dem thixodem_warnings)
+target_link_libraries(bench_bonded_scene PRIVATE thixodem_bench_support thixodem_warnings)

@@ -2,7 +2,7 @@
 //
 //   bench_bonded_scene [threads=1] [settle_steps=5000] [steps=1000] [rounds=3] [breakable=0]
 //
-// Builds the standard scene (dem/standard_scenes.hpp: 5903 spheres in the beaker), settles it
+// Builds the standard scene (bench/support/standard_scene.hpp: 5903 spheres in the beaker), settles it
 // unbonded, then alternates, `rounds` times: `steps` steps unbonded, bond every touching pair
 // (bond_all_touching_pairs), `steps` steps bonded, delete every bond. Reports particle-steps/s
 // of each phase (median over rounds) and their ratio. Bond law: Table 4 series 1 stiffness
@@ -20,9 +20,11 @@
 #include <vector>
 
 #include "dem/bond_network.hpp"
-#include "dem/standard_scenes.hpp"
+#include "bench/support/bonding.hpp"
+#include "bench/support/standard_scene.hpp"
 
 using namespace thixodem::dem;
+using namespace thixodem::bench;
 
 namespace {
 double seconds_for(World& w, std::uint64_t steps) {

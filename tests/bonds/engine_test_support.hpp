@@ -10,10 +10,14 @@
 #include <span>
 #include <vector>
 
+#include "bench/support/bonding.hpp"
 #include "dem/bond_network.hpp"
 #include "dem/clump_system.hpp"
 #include "dem/packing.hpp"
 #include "dem/world.hpp"
+
+// The helper that bonds every touching pair, for the tests that build a bonded bed.
+using thixodem::bench::bond_all_touching_pairs;
 
 namespace engine_test {
 
@@ -24,7 +28,7 @@ using thixodem::dem::Vec3;
 using thixodem::dem::World;
 using thixodem::dem::WorldConfig;
 
-// The standard scene's contact (dem/standard_scenes.hpp): k_n 1200, k_s 200 N/m, C_n 0.28,
+// The standard scene's contact (bench/support/standard_scene.hpp): k_n 1200, k_s 200 N/m, C_n 0.28,
 // C_s 0, friction 0.2.
 inline ContactParams bench_contact() { return ContactParams{1200.0, 200.0, 0.28, 0.0, 0.2}; }
 

@@ -1,4 +1,4 @@
-# DEM engine tests (issue 3): analytic targets, hard cases, bad input, outputs. Each case runs
+# DEM engine tests: analytic targets, hard cases, bad input, outputs. Each case runs
 # well under 2 s in a Release build.
 add_executable(test_dem
   test_contact_law.cpp
@@ -16,5 +16,5 @@ add_executable(test_dem
   test_bonded_law.cpp
   test_hot_loop_allocations.cpp  # replaces the global operator new of this binary (counting)
 )
-target_link_libraries(test_dem PRIVATE thixodem_dem Catch2::Catch2WithMain thixodem_warnings)
+target_link_libraries(test_dem PRIVATE thixodem_dem thixodem_bench_support Catch2::Catch2WithMain thixodem_warnings)
 catch_discover_tests(test_dem TEST_PREFIX "dem: ")

@@ -1,4 +1,4 @@
-// The paper's hard parameters (issue 3, "Hard cases"): in each, total energy never grows without
+// The paper's hard parameters (the engine's "hard cases"): in each, total energy never grows without
 // work done on the system, no particle escapes the walls, and the maximum overlap is reported.
 #include "dem_test_support.hpp"
 
@@ -142,7 +142,7 @@ TEST_CASE("hard case: soft contacts overlap 10–30 % of a radius at the bottom 
   CHECK(all_contained(w));
   CHECK(floor_force == Approx(weight).epsilon(0.01));  // equilibrium on average
   CHECK(z_top == Approx(0.075).epsilon(0.1));
-  // the regime the issue names: audit §C estimates 0.135 r (r = 1.5 mm) to 0.27 r (3 mm)
+  // the regime of the soft series: audit §C estimates 0.135 r (r = 1.5 mm) to 0.27 r (3 mm)
   CHECK(mean_floor > 0.135 * 0.7);
   CHECK(mean_floor < 0.27 * 1.3);
   // reported (of the smaller radius of a pair); the softening's dynamic overshoot included

@@ -1,4 +1,4 @@
-// "No allocation per contact in the hot loop" (issue 3, docs/DEM.md §5), checked by counting
+// "No allocation per contact in the hot loop" (docs/DEM.md §5), checked by counting
 // every operator new of this test binary while a settling packing and a rotor scene step on:
 // a step without a list rebuild allocates nothing at all, and a rebuild allocates a bounded
 // number of times that does not grow with the contacts (buffers keep their capacity).
@@ -9,7 +9,7 @@
 
 #include "dem_test_support.hpp"
 
-#include "dem/standard_scenes.hpp"
+#include "bench/support/standard_scene.hpp"
 
 namespace {
 std::atomic<bool> g_counting{false};
@@ -41,6 +41,7 @@ void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 
 using namespace thixodem::dem;
+using namespace thixodem::bench;
 
 namespace {
 struct AllocationCount {

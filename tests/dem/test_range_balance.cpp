@@ -12,11 +12,12 @@
 #include <vector>
 
 #include "dem/range_balance.hpp"
-#include "dem/standard_scenes.hpp"
+#include "bench/support/standard_scene.hpp"
 #include "dem/world.hpp"
 #include "dem/world_checkpoint.hpp"
 
 using namespace thixodem::dem;
+using namespace thixodem::bench;
 
 TEST_CASE("measured shares: a range twice as fast gets half way to two thirds") {
   const std::array<double, 2> shares{0.5, 0.5}, cost{1000.0, 1000.0}, time_s{1.0, 2.0};

@@ -1,11 +1,12 @@
 // The critical time step: the formula, and that it is the engine's actual stability limit.
 #include "dem_test_support.hpp"
 
-#include "dem/standard_scenes.hpp"
+#include "bench/support/standard_scene.hpp"
 #include "dem/timestep.hpp"
 #include "dem/walls.hpp"
 
 using namespace thixodem::dem;
+using namespace thixodem::bench;
 using namespace dem_test;
 
 TEST_CASE("critical step of the benchmark scene: lightest pair, normal mode, damping included") {

@@ -112,7 +112,7 @@ TEST_CASE("cylinder band shortcut: straight across inside and outside and a tilt
   CHECK((n - w).norm() < 1e-12);
 }
 
-TEST_CASE("disc rotor: 8 sides give the 32 wall elements of the issue") {
+TEST_CASE("disc rotor: 8 sides give the 32 wall elements of the viscometer rotor") {
   WallSet w = make_disc_rotor("disc", Vec3(0, 0, 0.03), Vec3::UnitZ(), 0.0175, 0.0016, 8);
   CHECK(w.triangles.size() == 32);
   // closed: the facet normals (a→b→c) all point outwards

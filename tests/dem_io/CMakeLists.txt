@@ -9,7 +9,7 @@ add_executable(test_dem_io
   test_world_checkpoint.cpp
   test_dem_restart.cpp
 )
-target_link_libraries(test_dem_io PRIVATE thixodem_io thixodem_dem Catch2::Catch2WithMain
+target_link_libraries(test_dem_io PRIVATE thixodem_io thixodem_dem thixodem_bench_support Catch2::Catch2WithMain
                                           thixodem_warnings)
 target_compile_definitions(test_dem_io PRIVATE
   THIXODEM_EXE="$<TARGET_FILE:thixodem>"

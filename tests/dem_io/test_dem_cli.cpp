@@ -11,7 +11,7 @@
 #include <sstream>
 #include <string>
 
-#include "dem/standard_scenes.hpp"
+#include "bench/support/standard_scene.hpp"
 #include "dem_io_support.hpp"
 #include "tests/support/cli_process.hpp"
 
@@ -153,8 +153,8 @@ TEST_CASE("bench dem --write-lammps-data writes the standard packing for the pee
   std::size_t atoms = 0, lines_after = 0;
   bool in_atoms = false;
   namespace dem = thixodem::dem;
-  const dem::StandardScene s;
-  const auto ref = dem::random_loose_packing(dem::standard_packing(s));
+  const thixodem::bench::StandardScene s;
+  const auto ref = dem::random_loose_packing(thixodem::bench::standard_packing(s));
   double max_dx = 0.0;
   while (std::getline(in, line)) {
     if (line.find(" atoms") != std::string::npos && !in_atoms) atoms = std::stoul(line);

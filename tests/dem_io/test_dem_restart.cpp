@@ -19,6 +19,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "bench/support/bonding.hpp"
 #include "dem/bond_network.hpp"
 #include "tests/support/cli_process.hpp"
 #include "dem/clump_system.hpp"
@@ -330,7 +331,7 @@ TEST_CASE("a bonded and clumped world restarts bit-identically through checkpoin
     r.w->add_extension(r.clumps.get());
     if (bond) {
       r.w->advance(150);  // the pour makes contacts
-      r.bonded = bond_all_touching_pairs(*r.w, *r.net);
+      r.bonded = thixodem::bench::bond_all_touching_pairs(*r.w, *r.net);
       for (const ContactInfo& c : r.w->contacts())
         if (c.overlap > 0.0) {
           const std::uint32_t ids[2] = {c.id_i, c.id_j};

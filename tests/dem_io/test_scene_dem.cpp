@@ -7,7 +7,7 @@
 #include <numbers>
 #include <string>
 
-#include "dem/standard_scenes.hpp"
+#include "bench/support/standard_scene.hpp"
 #include "dem_io_support.hpp"
 #include "io/input_error.hpp"
 #include "io/scene_dem.hpp"
@@ -219,15 +219,15 @@ TEST_CASE("a plane cannot be given a rotation") {
 
 TEST_CASE("settle.toml describes exactly the standard benchmark world") {
   const io::DemScene s = io::read_dem_scene(std::string(THIXODEM_SOURCE_DIR) + "/scenes/dem/settle.toml");
-  dem::StandardScene ref;
+  thixodem::bench::StandardScene ref;
   CHECK(s.particle_contact == ref.contact);
   CHECK(s.wall_contact == ref.contact);
   CHECK(s.config.dt_s == ref.dt_s);
   CHECK(s.config.skin_m == Approx(ref.skin_m).epsilon(1e-15));
   dem::World a(s.config, s.particle_contact, s.wall_contact);
   io::populate_dem_world(a, s);
-  dem::World b(dem::standard_config(ref, 1), ref.contact, ref.contact);
-  dem::populate_standard_world(b, ref);
+  dem::World b(thixodem::bench::standard_config(ref, 1), ref.contact, ref.contact);
+  thixodem::bench::populate_standard_world(b, ref);
   REQUIRE(a.particles().size() == ref.particles);
   REQUIRE(b.particles().size() == ref.particles);
   double max_dx = 0.0, max_dr = 0.0;

@@ -1,4 +1,4 @@
-# Physics test suite of the DEM engine (issue 3, "Tests" and "Hard cases"): every expected value
+# Physics test suite of the DEM engine (its tests and hard cases): every expected value
 # comes from an analytic solution (derived in the header comment of each file and in
 # physics_support.hpp), never from the engine itself. Each TEST_CASE is one ctest test,
 # "dem: <case>".

@@ -1,4 +1,4 @@
-// The hard cases: the paper's own parameters. In each, the total energy never grows
+// The engine's hard cases: the paper's own parameters. In each, the total energy never grows
 // without work done on the system (static walls do none; a moving wall's work is
 // World::wall_work()), no particle escapes the walls, and the run reports its maximum overlap
 // (World::contact_stats(), checked here against an overlap computed from the positions).

@@ -1,8 +1,10 @@
-#include "dem/standard_scenes.hpp"
+#include "bench/support/standard_scene.hpp"
 
 #include <numbers>
 
-namespace thixodem::dem {
+namespace thixodem::bench {
+
+using namespace thixodem::dem;
 
 PackingSpec standard_packing(const StandardScene& s) {
   PackingSpec p;
@@ -43,4 +45,4 @@ void populate_standard_world(World& world, const StandardScene& s) {
   }
 }
 
-}  // namespace thixodem::dem
+}  // namespace thixodem::bench

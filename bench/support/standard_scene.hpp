@@ -1,7 +1,8 @@
 #pragma once
 // The standard benchmark scene of the project (shared/notes/bench-scene.md) and its rotor
 // variant, as code: `thixodem bench dem`, the peer decks' data file (bench/peers/) and
-// scenes/dem/settle.toml / rotor.toml all describe exactly this.
+// scenes/dem/settle.toml / rotor.toml all describe exactly this. A benchmark and test helper
+// (library thixodem_bench_support), not part of the engine.
 //
 //   5903 spheres, radii uniform in [1.5, 3.0] mm (seed 20240611), density 2897 kg/m³;
 //   beaker: floor z = 0, inner radius 50 mm, 160 mm tall;
@@ -16,7 +17,7 @@
 #include "dem/packing.hpp"
 #include "dem/world.hpp"
 
-namespace thixodem::dem {
+namespace thixodem::bench {
 
 struct StandardScene {
   std::size_t particles = 5903;
@@ -25,7 +26,7 @@ struct StandardScene {
   std::uint64_t seed = 20240611;
   double beaker_radius_m = 0.050, beaker_height_m = 0.160;
   double fill_rho_min_m = 0.0132, fill_z_max_m = 0.159;
-  ContactParams contact{1200.0, 200.0, 0.28, 0.0, 0.2};
+  dem::ContactParams contact{1200.0, 200.0, 0.28, 0.0, 0.2};
   double dt_s = 1e-4;
   std::uint64_t steps = 20000;
   double skin_m = 1e-3;
@@ -34,9 +35,9 @@ struct StandardScene {
   double rotor_rpm = 10.0;
 };
 
-PackingSpec standard_packing(const StandardScene& s);
+dem::PackingSpec standard_packing(const StandardScene& s);
 // A world ready for initialize(): particles from standard_packing, beaker (+ rotor).
-void populate_standard_world(World& world, const StandardScene& s);
-WorldConfig standard_config(const StandardScene& s, int threads);
+void populate_standard_world(dem::World& world, const StandardScene& s);
+dem::WorldConfig standard_config(const StandardScene& s, int threads);
 
-}  // namespace thixodem::dem
+}  // namespace thixodem::bench
