@@ -6,7 +6,7 @@
 # knows StepExtension), and no dem/ source looks an object's type up with dynamic_cast.
 set(bad "")
 foreach(pair "kinetics;dem" "dem;kinetics" "kinetics;coupling" "dem;coupling" "kinetics;io" "dem;io"
-             "dem;driver" "kinetics;driver" "io;driver")
+             "dem;driver" "kinetics;driver" "io;driver" "kinetics;bench" "dem;bench")
   list(GET pair 0 module)
   list(GET pair 1 forbidden)
   file(GLOB_RECURSE srcs ${SOURCE_DIR}/${module}/*.hpp ${SOURCE_DIR}/${module}/*.cpp)
