@@ -10,7 +10,7 @@ add_executable(test_dem_io
   test_dem_restart.cpp
   test_dem_append.cpp
 )
-target_link_libraries(test_dem_io PRIVATE thixodem_driver thixodem_io thixodem_dem Catch2::Catch2WithMain
+target_link_libraries(test_dem_io PRIVATE thixodem_driver thixodem_io thixodem_dem thixodem_bench_support Catch2::Catch2WithMain
                                           thixodem_warnings)
 target_compile_definitions(test_dem_io PRIVATE
   THIXODEM_EXE="$<TARGET_FILE:thixodem>"
