@@ -43,8 +43,12 @@ void World::contact_pass(double dt_increment) {
   const std::size_t n = p_.size();
   const std::size_t n_sets = wall_defs_.size();
   // The registered bonded law's kernel for this step (its after-rebuild bookkeeping runs here,
-  // before the pass); none, or a law with nothing bonded now: the plain pass.
+  // before the pass); none, or a law with nothing bonded now: the plain kernel. Both are called
+  // the same way, out of line, once per range (the plain one inlined here measured no faster).
   const BondedPass bonded = bonded_law_ ? bonded_law_->begin_contact_pass(*this, nt) : BondedPass{};
+  static constexpr NoBondedLaw no_law{};
+  const RangeKernel kernel = bonded.kernel ? bonded.kernel : &bonded_range_kernel<NoBondedLaw>;
+  const void* const policy = bonded.kernel ? bonded.policy : &no_law;
   // the measured balance times each range's pass (ThreadRanges::rebalance)
   const bool timed = nt > 1 && config_.balance == RangeBalance::measured;
   if (timed) ranges_.start_timed_pass();
@@ -83,10 +87,7 @@ void World::contact_pass(double dt_increment) {
       std::fill(F + n, F + n + n_ghosts, Vec3::Zero());
       std::fill(T + n, T + n + n_ghosts, Vec3::Zero());
       const double t0 = timed ? omp_get_wtime() : 0.0;
-      if (bonded.kernel)
-        bonded.kernel(d, begin, end, F, T, acc, bonded.policy, r);
-      else
-        pass_range(d, begin, end, F, T, acc, NoBondedLaw{}, r);
+      kernel(d, begin, end, F, T, acc, policy, r);
       if (timed) ranges_.add_pass_time(r, omp_get_wtime() - t0);
     }
     if (nt > 1) {
