@@ -467,7 +467,7 @@ void World::initialize() {
   setup_domain();
   index_of_id_.assign(p_.size(), 0);
   for (std::size_t i = 0; i < p_.size(); ++i) index_of_id_[p_.id[i]] = static_cast<std::uint32_t>(i);
-  bonded_entries_.assign(p_.size(), 0U);
+  bonded_entries_.clear();  // allocated with the first bonded entry (derive_classes, set_pair_state)
   bonded_total_ = 0;
   buffers_.force.assign(static_cast<std::size_t>(threads_), std::vector<Vec3>(p_.size(), Vec3::Zero()));
   buffers_.torque.assign(static_cast<std::size_t>(threads_), std::vector<Vec3>(p_.size(), Vec3::Zero()));
@@ -753,9 +753,12 @@ void World::derive_class(std::size_t i) {
 
 void World::derive_classes() {
   const std::size_t n = p_.size();
-  // Without a bonded entry now or before, every count is and stays zero: only the clumps
-  // matter (the common case of a rebuild, O(N) and no sweep over the list).
-  if (pairs_.special > 0 || bonded_total_ > 0 || bonded_entries_.size() != n) {
+  // Without a bonded entry now or before, every count is and stays zero and the classes are
+  // what set_clump made them (a renumbering moves them with their particles): nothing to do —
+  // the common case of a rebuild. The counts stay unallocated until a bonded entry appears.
+  if (pairs_.special == 0 && bonded_total_ == 0 && !classes_stale_) return;
+  classes_stale_ = false;
+  if (pairs_.special > 0 || bonded_total_ > 0) {
     bonded_entries_.assign(n, 0U);
     bonded_total_ = 0;
     for (std::size_t i = 0; i + 1 < pairs_.offset.size() && i < n; ++i)
@@ -799,6 +802,7 @@ bool World::set_pair_state(std::size_t i, std::size_t j, PairState state, std::i
   const bool was_bonded = pairs_.state[k] == PairState::bonded;
   const bool now_bonded = state == PairState::bonded;
   if (was_bonded != now_bonded) {
+    if (bonded_entries_.size() != p_.size()) bonded_entries_.assign(p_.size(), 0U);
     for (const std::size_t q : {i, j}) {
       if (now_bonded) {
         ++bonded_entries_[q];

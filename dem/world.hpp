@@ -287,6 +287,7 @@ class World {
   std::vector<std::uint32_t> index_of_id_;
   std::vector<std::uint32_t> bonded_entries_;  // per particle: its pair entries in state bonded
   std::size_t bonded_total_ = 0;               // Σ bonded_entries_ (0: nothing to recount)
+  bool classes_stale_ = true;  // Particles::class_id not yet derived (initialize, restore)
   ThreadRanges ranges_;  // the threads' particle ranges of every sweep, their ghost lists
   ForceBuffers buffers_;
   struct alignas(64) ThreadScratch {

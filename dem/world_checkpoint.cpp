@@ -234,7 +234,8 @@ void World::restore(const WorldCheckpoint& c) {
   ranges_.restore(c.threads == threads_ ? std::span<const std::uint32_t>(c.pass_begin)
                                         : std::span<const std::uint32_t>(),
                   config_.balance, pairs_, wall_contacts_, buffers_);
-  derive_classes();  // the class follows the restored topology (World is its one writer)
+  classes_stale_ = true;  // the class follows the restored topology (World is its one writer)
+  derive_classes();
   for (auto& b : buffers_.force) std::fill(b.begin(), b.end(), Vec3::Zero());
   for (auto& b : buffers_.torque) std::fill(b.begin(), b.end(), Vec3::Zero());
   for (auto& ts : thread_) {
