@@ -5,12 +5,12 @@ add_library(thixodem_io
   atomic_file.cpp
   table.cpp
   hdf5_writer.cpp
-  toml_reader.cpp          # K2: typed TOML access with file:line:key errors
-  scenario_kinetics.cpp    # K2: kinetics scenario format (docs/SCENARIO.md)
-  kinetics_output.cpp      # K2: DIR/kinetics.csv + DIR/kinetics.h5
-  scene_dem.cpp            # O: DEM scene format (docs/DEM_IO.md) -> dem::World
-  dem_output.cpp           # O: DIR/dem.h5 (index) + dem_parts/ + dem.xdmf + dem_timeseries.csv, appended by parts
-  bonds_clumps_h5.cpp      # B2: bonds, break log and clumps in snapshots; their checkpoint
+  toml_reader.cpp          # typed TOML access with file:line:key errors
+  scenario_kinetics.cpp    # kinetics scenario format (docs/SCENARIO.md)
+  kinetics_output.cpp      # DIR/kinetics.csv + DIR/kinetics.h5
+  scene_dem.cpp            # DEM scene format (docs/DEM_IO.md) -> dem::World
+  dem_output.cpp           # DIR/dem.h5 (index) + dem_parts/ + dem.xdmf + dem_timeseries.csv, appended by parts
+  bonds_clumps_h5.cpp      # bonds, break log and clumps in snapshots; their checkpoint
   scene_coupled.cpp        # the scene of a coupled run (docs/SCENARIO.md)
   dem_checkpoint.cpp       # DIR/checkpoint.h5: the state to continue + where the outputs stood
 )
@@ -18,8 +18,8 @@ target_include_directories(thixodem_io PUBLIC ${PROJECT_SOURCE_DIR} ${PROJECT_BI
 target_link_libraries(thixodem_io
   PUBLIC HDF5::HDF5 tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json
   PRIVATE thixodem_warnings)
-# K2: the kinetics scenario reader fills kinetics/ structs and uses its paper series.
+# the kinetics scenario reader fills kinetics/ structs and uses its paper series.
 target_link_libraries(thixodem_io PUBLIC thixodem_kinetics)
 add_dependencies(thixodem_io thixodem_version_header)
-# O: the DEM scene reader builds dem::World; the DEM output writer reads it.
+# the DEM scene reader builds dem::World; the DEM output writer reads it.
 target_link_libraries(thixodem_io PUBLIC thixodem_dem)

@@ -1,5 +1,5 @@
 #pragma once
-// HDF5 and XDMF output of the bond network and the rigid clumps (issue 4), and their checkpoint.
+// HDF5 and XDMF output of the bond network and the rigid clumps, and their checkpoint.
 //
 // One group format serves both the snapshots and the checkpoint: a snapshot's "bonds" and
 // "clumps" groups hold the complete state (every BondState field, the law, every ClumpBody

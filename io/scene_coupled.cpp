@@ -142,6 +142,11 @@ CoupledScene parse_coupled_scene(const std::string& text, const std::string& sou
         mm * t->number_or("inner_diameter_mm", 85.0, NumberRange::positive().described_as("a diameter > 0 (mm)"));
     t->finish();
   }
+  // a viscometer scene says which rotor it has ([rotor] may be empty: the #3 disc's defaults)
+  if (!root.contains("rotor"))
+    root.fail("rotor", "missing required table [rotor] of a viscometer scene; expected [rotor] "
+                       "(empty for the #3 disc: diameter_mm = 34.9, thickness_mm = 1.6, "
+                       "elements = 32, immersion_mm = 25)");
   if (auto t = root.optional_table("rotor")) {
     const auto len = NumberRange::positive().described_as("a length > 0 (mm)");
     s.rotor.diameter_m = mm * t->number_or("diameter_mm", 34.9, len);

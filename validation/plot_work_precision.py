@@ -83,7 +83,7 @@ def main():
     if costs:  # one label for the group: the closed forms cost about the same
         ax.text(max(costs), 0.98, f" closed forms ({min(costs):.2g}-{max(costs):.2g} us)", rotation=90,
                 fontsize=7, color="grey", va="top", transform=ax.get_xaxis_transform())
-    # issue 2 target: < 100 us per prediction with error < 1e-7 (at rtol 1e-8)
+    # the speed target: < 100 us per prediction with error < 1e-7 (at rtol 1e-8)
     ax.fill_between([1e-3, 100.0], floor, 1e-7, color="green", alpha=0.08, label="target (< 100 us, < 1e-7)")
     ax.set_xlabel("wall time per 10-segment prediction [us]")
     ax.set_ylabel("max error of x_h, x_d, x_f at segment ends")
