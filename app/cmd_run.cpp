@@ -165,7 +165,7 @@ void add_run_command(CLI::App& root, int& exit_code) {
   CLI::App* cmd = root.add_subcommand(
       "run", "a coupled kinetics-DEM run of a lab test (test = \"viscometer\"): docs/COUPLING.md");
   cmd->add_option("scene", args->scene,
-                  "coupled scene (TOML; docs/SCENARIO.md); default scenes/demo-viscometer.toml, a "
+                  "coupled scene (TOML; docs/COUPLING.md); default scenes/demo-viscometer.toml, a "
                   "reduced viscometer loop of a few minutes")
       ->check(CLI::ExistingFile);
   cmd->add_option("-o,--output", args->out_dir, "output directory (default: out/<scene name>)");

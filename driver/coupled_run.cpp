@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <memory>
 #include <stdexcept>
 
@@ -27,6 +28,12 @@ constexpr const char* section_name = "coupled";
 struct RunFaulted : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
+
+std::string g(double x) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.4g", x);
+  return b;
+}
 
 double attr(const H5::Group& g, const char* name) {
   double v = 0.0;
@@ -216,13 +223,12 @@ CoupledRunResult run_viscometer(const io::CoupledScene& scene, const CoupledRunO
       w.restore(ck->world);
       return saved->info.settling;
     }
-    log("settling " + std::to_string(w.particles().size()) + " particles (dt = " +
-        std::to_string(w.dt_s()) + " s, limited by " + w.time_step().limited_by + ")");
+    log("settling " + std::to_string(w.particles().size()) + " particles (dt = " + g(w.dt_s()) +
+        " s, limited by the " + w.time_step().limited_by + ")");
     int checks = 0;
     cached = settle_with_cache(w, scene, log, [&](double t, double e, double thr) {
       if (++checks % 10 == 0)
-        log("  settle t = " + std::to_string(t) + " s, E_kin = " + std::to_string(e) +
-            " J (at rest below " + std::to_string(thr) + " J)");
+        log("  settle t = " + g(t) + " s, E_kin = " + g(e) + " J (at rest below " + g(thr) + " J)");
     });
     return cached.result;
   };
@@ -242,7 +248,7 @@ CoupledRunResult run_viscometer(const io::CoupledScene& scene, const CoupledRunO
     info.settle_from_cache = saved->info.settle_from_cache;
     info.bed_surface_m = saved->info.bed_surface_m;
     log("restart from " + ck_file.string() + ": test " + std::to_string(saved->progress.test + 1) +
-        ", t = " + std::to_string(saved->sample.population.t_s) + " s after mixing, DEM step " +
+        ", t = " + g(saved->sample.population.t_s) + " s after mixing, DEM step " +
         std::to_string(world.step_count()));
   } else {
     info.settling = a->settling;

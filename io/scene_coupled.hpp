@@ -1,6 +1,6 @@
 #pragma once
-// The scene of a coupled run (`thixodem run SCENE.toml`; format reference docs/SCENARIO.md
-// "Coupled runs"): one lab test of the paper on one sample, kinetics and DEM together.
+// The scene of a coupled run (`thixodem run SCENE.toml`; format reference docs/COUPLING.md
+// "Scene format"): one lab test of the paper on one sample, kinetics and DEM together.
 //
 //   top level      test = "viscometer", name, series (1|2|3, Tables 2–4) and/or [mortar],
 //                  units = "si" | "paper-table", shear_model = "refloc" | "eq12",
@@ -23,7 +23,7 @@
 //   [output]       snapshot_every_levels, checkpoint_interval_s (wall-clock seconds)
 //
 // Every value has a default that is documented with its source (a table of the paper, or
-// "assumed: why") in docs/SCENARIO.md; the bundled scenes under scenes/paper/ spell them out.
+// "assumed: why") in docs/COUPLING.md; the bundled scenes under scenes/paper/ spell them out.
 // Every problem is an io::InputError naming the file, the line, the key and what was expected.
 #include <cstdint>
 #include <filesystem>
