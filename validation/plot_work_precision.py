@@ -5,7 +5,7 @@ Usage (Debian's python3, which has matplotlib; the python3 on PATH may not):
     /usr/bin/python3 validation/plot_work_precision.py out/bench-kinetics/work_precision.csv [-o PNG]
 
 Left: error against the reference versus wall time per 10-segment prediction, one line per
-integrator (points labelled with their rtol), the issue-2 target box (< 100 us, < 1e-7) and the
+integrator (points labelled with their rtol), the speed target box (< 100 us, < 1e-7) and the
 closed forms' cost as vertical lines. Right: error versus the requested rtol.
 The PNG is written next to the CSV (work_precision.png) unless -o is given.
 """

@@ -1,4 +1,4 @@
-# DEM scene format and DEM outputs (issue 3, engineer O): the scene reader's bad-input classes
+# DEM scene format and DEM outputs: the scene reader's bad-input classes
 # (each an InputError naming file, line, key), the HDF5 + XDMF + CSV writer (readable, XDMF
 # pointing at existing datasets of the right size, atomic, the NaN fault keeping the last good
 # snapshot), and end-to-end runs of `thixodem dem` and `thixodem bench dem --json`.
