@@ -5,7 +5,7 @@ Usage (Debian's python3, which has matplotlib; the python3 on PATH may not):
     /usr/bin/python3 validation/plot_work_precision.py out/bench-kinetics/work_precision.csv [-o PNG]
 
 Left: error against the reference versus wall time per 10-segment prediction, one line per
-integrator (points labelled with their rtol), the issue-2 target box (< 100 us, < 1e-7) and the
+integrator (points labelled with their rtol), the speed target box (< 100 us, < 1e-7) and the
 closed forms' cost as vertical lines. Right: error versus the requested rtol.
 The PNG is written next to the CSV (work_precision.png) unless -o is given.
 """
@@ -83,7 +83,7 @@ def main():
     if costs:  # one label for the group: the closed forms cost about the same
         ax.text(max(costs), 0.98, f" closed forms ({min(costs):.2g}-{max(costs):.2g} us)", rotation=90,
                 fontsize=7, color="grey", va="top", transform=ax.get_xaxis_transform())
-    # issue 2 target: < 100 us per prediction with error < 1e-7 (at rtol 1e-8)
+    # the speed target: < 100 us per prediction with error < 1e-7 (at rtol 1e-8)
     ax.fill_between([1e-3, 100.0], floor, 1e-7, color="green", alpha=0.08, label="target (< 100 us, < 1e-7)")
     ax.set_xlabel("wall time per 10-segment prediction [us]")
     ax.set_ylabel("max error of x_h, x_d, x_f at segment ends")
