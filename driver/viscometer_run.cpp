@@ -85,6 +85,19 @@ ViscometerRow ViscometerRun::next() {
   return macro_unit();
 }
 
+ViscometerRow ViscometerRun::level_row(UnitKind kind) const {
+  const SpeedLevel& L = levels_.at(static_cast<std::size_t>(p_.level));
+  ViscometerRow row;
+  row.kind = kind;
+  row.test = p_.test;
+  row.level = p_.level;
+  row.rest_min = scene_.rest_min[static_cast<std::size_t>(p_.test)];
+  row.rpm = L.rpm;
+  row.direction = L.direction;
+  row.shear_rate_analytic_per_s = 2.0 * L.rpm * rpm_to_rad_s;
+  return row;
+}
+
 ViscometerRow ViscometerRun::rest_unit() {
   ViscometerRow row;
   row.kind = UnitKind::rest;
@@ -133,14 +146,7 @@ ViscometerRow ViscometerRun::macro_unit() {
   // the kinetics advance by the DEM time, within the level's physical duration
   const double dem_dt = static_cast<double>(n) * w.dt_s();
   const double physical = std::clamp(scene_.protocol.level_duration_s - p_.level_physical_s, 0.0, dem_dt);
-  ViscometerRow row;
-  row.kind = UnitKind::macro_step;
-  row.test = p_.test;
-  row.level = p_.level;
-  row.rest_min = scene_.rest_min[static_cast<std::size_t>(p_.test)];
-  row.rpm = L.rpm;
-  row.direction = L.direction;
-  row.shear_rate_analytic_per_s = 2.0 * omega;
+  ViscometerRow row = level_row(UnitKind::macro_step);
   row.macro = sample_.end_macro_step(physical);
   row.torque_Nm = torque_n > 0 ? torque_sum / static_cast<double>(torque_n) : 0.0;
   p_.level_physical_s += physical;
@@ -182,15 +188,8 @@ ViscometerRow ViscometerRun::level_end_unit() {
   p_.levels_done.push_back(res);
 
   const double rest_of_level = std::max(0.0, scene_.protocol.level_duration_s - p_.level_physical_s);
-  ViscometerRow row;
-  row.kind = UnitKind::level_end;
-  row.test = p_.test;
-  row.level = p_.level;
-  row.rest_min = scene_.rest_min[static_cast<std::size_t>(p_.test)];
-  row.rpm = L.rpm;
-  row.direction = L.direction;
+  ViscometerRow row = level_row(UnitKind::level_end);
   row.torque_Nm = s.mean_Nm();
-  row.shear_rate_analytic_per_s = 2.0 * omega;
   row.macro = sample_.advance_kinetics(rest_of_level, rate);
 
   p_.in_level = false;

@@ -85,6 +85,7 @@ class ViscometerRun {
   ViscometerRow rest_unit();
   ViscometerRow macro_unit();
   ViscometerRow level_end_unit();
+  ViscometerRow level_row(UnitKind kind) const;  // a row of the current level, its fields set
   double omega_of(int level) const;
 
   const io::CoupledScene& scene_;

@@ -1,17 +1,17 @@
 #include <catch2/catch.hpp>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 #include <string>
 
 #include <nlohmann/json.hpp>
 
 #include "driver/coupled_run.hpp"
+#include "tests/support/summary_json.hpp"
 #include "io/input_error.hpp"
 #include "io/scene_coupled.hpp"
 
 using namespace thixodem;
 namespace fs = std::filesystem;
+using test_support::slurp;
 
 namespace {
 fs::path scratch(const std::string& name) {
@@ -20,24 +20,12 @@ fs::path scratch(const std::string& name) {
   return d;
 }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
 
 io::CoupledScene small_scene() {
   return io::read_coupled_scene(fs::path(THIXODEM_SOURCE_DIR) / "scenes/examples/small-viscometer.toml");
 }
 
 // summary.json without what depends on the wall clock
-nlohmann::json numbers_of(const fs::path& summary) {
-  nlohmann::json j = nlohmann::json::parse(slurp(summary));
-  j.erase("wall_s");
-  j["settle"].erase("wall_s");
-  return j;
-}
 }  // namespace
 
 TEST_CASE("coupled restart: a run stopped after any unit and restarted ends with the uninterrupted run's numbers, bit for bit") {
@@ -64,7 +52,7 @@ TEST_CASE("coupled restart: a run stopped after any unit and restarted ends with
     const driver::CoupledRunResult c = driver::run_viscometer(scene, again);
     REQUIRE(c.finished);
     INFO("stopped after unit " << stop_after);
-    CHECK(numbers_of(whole / "summary.json") == numbers_of(cut / "summary.json"));
+    CHECK(test_support::summary_numbers(whole / "summary.json") == test_support::summary_numbers(cut / "summary.json"));
     CHECK(slurp(whole / "coupled.csv") == slurp(cut / "coupled.csv"));
     CHECK(slurp(whole / "dem_timeseries.csv") == slurp(cut / "dem_timeseries.csv"));
     CHECK(slurp(whole / "dem.xdmf") == slurp(cut / "dem.xdmf"));

@@ -17,6 +17,7 @@
 #include <nlohmann/json.hpp>
 
 #include "tests/support/cli_process.hpp"
+#include "tests/support/summary_json.hpp"
 
 namespace fs = std::filesystem;
 using test_support::has;
@@ -31,12 +32,6 @@ fs::path scratch(const std::string& name) {
 }
 const std::string small = std::string(THIXODEM_SOURCE_DIR) + "/scenes/examples/small-viscometer.toml";
 
-nlohmann::json numbers_of(const fs::path& summary) {
-  nlohmann::json j = nlohmann::json::parse(slurp(summary));
-  j.erase("wall_s");
-  j["settle"].erase("wall_s");
-  return j;
-}
 }  // namespace
 
 TEST_CASE("thixodem run: bad input is exit 2 naming file, line and key, and nothing is written") {
@@ -115,6 +110,6 @@ TEST_CASE("thixodem run: SIGTERM mid-run is exit 143 with a checkpoint, and --re
   REQUIRE(fs::exists(d / "cut" / "checkpoint.h5"));
   const auto r = test_support::run_program(THIXODEM_EXE, "run '" + small + "' --restart cut -q", d);
   REQUIRE(r.status == 0);
-  CHECK(numbers_of(d / "whole" / "summary.json") == numbers_of(d / "cut" / "summary.json"));
+  CHECK(test_support::summary_numbers(d / "whole" / "summary.json") == test_support::summary_numbers(d / "cut" / "summary.json"));
   CHECK(slurp(d / "whole" / "coupled.csv") == slurp(d / "cut" / "coupled.csv"));
 }
