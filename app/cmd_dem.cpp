@@ -35,6 +35,7 @@
 #include <string>
 
 #include "app/commands.hpp"
+#include "app/text_format.hpp"
 #include "app/stop_signals.hpp"
 #include "app/thread_options.hpp"
 #include "dem/thread_affinity.hpp"
@@ -50,25 +51,6 @@
 namespace thixodem::app {
 namespace {
 namespace fs = std::filesystem;
-
-std::string g(double x, int digits = 4) {
-  char b[48];
-  std::snprintf(b, sizeof b, "%.*g", digits, x);
-  return b;
-}
-
-std::string duration_text(double s) {
-  if (!std::isfinite(s)) return "?";
-  char b[48];
-  if (s < 60.0)
-    std::snprintf(b, sizeof b, "%.0f s", s);
-  else if (s < 3600.0)
-    std::snprintf(b, sizeof b, "%d min %02d s", static_cast<int>(s / 60.0), static_cast<int>(std::fmod(s, 60.0)));
-  else
-    std::snprintf(b, sizeof b, "%d h %02d min", static_cast<int>(s / 3600.0),
-                  static_cast<int>(std::fmod(s, 3600.0) / 60.0));
-  return b;
-}
 
 struct DemArgs {
   std::string scene;

@@ -26,6 +26,7 @@
 #include <string>
 
 #include "app/commands.hpp"
+#include "app/text_format.hpp"
 #include "app/stop_signals.hpp"
 #include "driver/coupled_run.hpp"
 #include "driver/viscometer_report.hpp"
@@ -58,22 +59,6 @@ std::string list_text(const std::vector<double>& v) {
   return s;
 }
 
-std::string g(double x, int digits = 4) {
-  char b[48];
-  std::snprintf(b, sizeof b, "%.*g", digits, x);
-  return b;
-}
-
-std::string duration_text(double s) {
-  char b[48];
-  if (!std::isfinite(s)) return "?";
-  if (s < 60.0)
-    std::snprintf(b, sizeof b, "%.0f s", s);
-  else
-    std::snprintf(b, sizeof b, "%d min %02d s", static_cast<int>(s / 60.0),
-                  static_cast<int>(std::fmod(s, 60.0)));
-  return b;
-}
 
 // validation/plot_loops.py beside the sources, run by Debian's python3 (the one with
 // matplotlib); a missing interpreter or plotting library is a note, not a failure.
