@@ -272,22 +272,24 @@ void BondNetwork::end_bonds(World& world, std::span<const std::uint32_t> slots,
   for (std::size_t k = 0; k < slots.size(); ++k) {
     const std::uint32_t s = slots[k];
     const BondState& b = bonds_[s];
-    const BondStress st = bond_stress(b, law_);
-    const BondGeometryNow g = geometry_now(p.x[b.i], p.x[b.j], p.radius[b.i], p.radius[b.j]);
-    BondEndRecord r;
-    r.t_s = t;
-    r.id_i = p.id[b.i];
-    r.id_j = p.id[b.j];
-    r.cause = causes[k];
-    r.sigma_ratio = st.sigma_ratio;
-    r.tau_ratio = st.tau_ratio;
-    r.F_n = b.F_n;
-    r.F_s = b.F_s.norm();
-    r.M_n = b.M_n;
-    r.M_s = b.M_s.norm();
-    r.created_s = b.created_s;
-    r.point = p.x[b.i] + g.arm_i * g.n;
-    log_.push_back(r);
+    if (keep_log_) {
+      const BondStress st = bond_stress(b, law_);
+      const BondGeometryNow g = geometry_now(p.x[b.i], p.x[b.j], p.radius[b.i], p.radius[b.j]);
+      BondEndRecord r;
+      r.t_s = t;
+      r.id_i = p.id[b.i];
+      r.id_j = p.id[b.j];
+      r.cause = causes[k];
+      r.sigma_ratio = st.sigma_ratio;
+      r.tau_ratio = st.tau_ratio;
+      r.F_n = b.F_n;
+      r.F_s = b.F_s.norm();
+      r.M_n = b.M_n;
+      r.M_s = b.M_s.norm();
+      r.created_s = b.created_s;
+      r.point = p.x[b.i] + g.arm_i * g.n;
+      log_.push_back(r);
+    }
     // The pair falls back to the viscous damping contact (it still collides). Only our own
     // mark is undone: a merge may already have set same_clump, a rebuild may have dropped it.
     if (world.pair_state(b.i, b.j) == PairState::bonded &&
@@ -297,7 +299,7 @@ void BondNetwork::end_bonds(World& world, std::span<const std::uint32_t> slots,
     --bond_count_[b.j];
     // A break by strength: counted, and its particles that it left holding no bond (the world
     // has just derived their class) are the dispersals it caused.
-    if (is_stress_break(r.cause)) {
+    if (is_stress_break(causes[k])) {
       ++stress_breaks_.bonds;
       for (const std::uint32_t q : {b.i, b.j})
         if (p.class_id[q] == static_cast<std::uint8_t>(ParticleClass::dispersed))

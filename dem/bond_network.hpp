@@ -212,6 +212,12 @@ class BondNetwork final : public BondedLaw {
   std::span<const BondState> bonds() const { return bonds_; }  // i, j = current indices
   std::size_t size() const { return bonds_.size(); }
   const std::vector<BondEndRecord>& break_log() const { return log_; }
+  // Whether every bond that ends is logged (default: yes). A coupled run turns it off: its own
+  // series counts the ends per macro step, and a log of each would grow by the tens of
+  // thousands of bonds its planner re-makes every macro step (into every checkpoint and
+  // snapshot). The stress-break tally below is kept either way.
+  void set_break_log(bool keep) { keep_log_ = keep; }
+  bool keeps_break_log() const { return keep_log_; }
   // The breaks by strength since the last take_stress_breaks() (or restore); take returns the
   // tally and starts a new one. Not in the checkpoint: the coupling takes it every macro step.
   const StressBreaks& stress_breaks() const { return stress_breaks_; }
@@ -263,6 +269,7 @@ class BondNetwork final : public BondedLaw {
   std::vector<std::uint32_t> bond_count_;                 // per current particle index
   std::vector<std::vector<std::uint32_t>> queue_;         // per force buffer: slots to break
   std::vector<BondEndRecord> log_;
+  bool keep_log_ = true;
   StressBreaks stress_breaks_;
   std::vector<std::uint32_t> scratch_slots_;
   std::vector<BondEnd> scratch_causes_;

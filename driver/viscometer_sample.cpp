@@ -142,6 +142,7 @@ std::unique_ptr<ViscometerAssembly> assemble_viscometer(
   a->settling = settle_or_restore(*a->world);
   a->bed_surface_m = bed_surface(*a->world);
   a->bonds = std::make_unique<dem::BondNetwork>(bond_law_for(s, 0.0));
+  a->bonds->set_break_log(false);  // the coupled series counts the ends per macro step
   a->clumps = std::make_unique<dem::ClumpSystem>();
   a->world->set_bonded_law(a->bonds.get());
   a->world->add_extension(a->clumps.get());

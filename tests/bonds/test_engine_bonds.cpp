@@ -155,6 +155,35 @@ TEST_CASE("engine: bonded pair under slow tension follows F = k_n stretch and br
   CHECK(net.break_log().size() == 1);
 }
 
+TEST_CASE("engine: with the break log off, a tensile break is still tallied and the pair falls back, and nothing is logged") {
+  const BondLaw law = bond_test::series1_law();
+  const Vec3 n = bond_test::oblique_normal();
+  World w(quiet_config(1e-5), bench_contact(), bench_contact());
+  add_pair(w, 1e-8, n);
+  BondNetwork net(law);
+  net.set_break_log(false);
+  CHECK_FALSE(net.keeps_break_log());
+  KinematicDriver drive;
+  w.set_bonded_law(&net);
+  w.add_extension(&drive);
+  w.initialize();
+  const std::vector<IdPair> pair{{0, 1}};
+  REQUIRE(net.create_bonds(w, pair).created == 1);
+  const BondGeometry g = bond_geometry(r_i, r_j, law.radius_coefficient);
+  const double s_c = law.sigma_c * g.area / law.k_n;
+  const double v0 = s_c / 200.0 / w.dt_s();  // breaks within about 200 steps
+  drive.drive(w, 0, -0.5 * v0 * n);
+  drive.drive(w, 1, 0.5 * v0 * n);
+  for (int k = 0; k < 1000 && net.size() > 0; ++k) w.step();
+  REQUIRE(net.size() == 0);
+  CHECK(net.stress_breaks().bonds == 1);
+  CHECK(net.stress_breaks().dispersed_ids.size() == 2);
+  CHECK(w.pair_state(w.index_of(0), w.index_of(1)) == PairState::dispersed);
+  CHECK(w.particles().class_id[w.index_of(1)] == static_cast<std::uint8_t>(ParticleClass::dispersed));
+  CHECK(net.break_log().empty());
+  check_bookkeeping(w, net);
+}
+
 TEST_CASE("engine: bonded pair in pure shear follows F_s = k_s slip and breaks at tau_c") {
   const BondLaw law = bond_test::series1_law();
   const Vec3 n = bond_test::oblique_normal();

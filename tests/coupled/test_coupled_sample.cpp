@@ -121,6 +121,10 @@ TEST_CASE("coupled: macro steps under the turning rotor conserve the sample and 
     broken += r.bonds_broken_by_stress;
   }
   CHECK(broken > 0);  // brittle bonds (audit §C): the rotor breaks some in every test
+  // Counted per macro step, not logged per bond: the log would grow by every bond the planner
+  // ends, into every checkpoint.
+  CHECK_FALSE(f.a->bonds->keeps_break_log());
+  CHECK(f.a->bonds->break_log().empty());
 }
 
 TEST_CASE("coupled: with the DEM's shear rate replaced by a fixed one, the kinetics are those of thixodem kinetics, bit for bit") {
