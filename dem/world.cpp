@@ -353,21 +353,15 @@ void World::set_contact_params(const ContactParams& particle_particle,
   check_contact_params(particle_particle, "particle-particle contact");
   check_contact_params(particle_wall, "particle-wall contact");
   const ContactParams old_pp = pp_, old_pw = pw_;
-  const double dt = dt_.dt_s;
   pp_ = particle_particle;
   pw_ = particle_wall;
-  const WorldConfig saved = config_;
-  config_.dt_s = dt;
   try {
-    choose_time_step();
+    recheck_time_step();  // an automatic step follows the new critical one; a fixed one is checked
   } catch (...) {
     pp_ = old_pp;
     pw_ = old_pw;
-    config_ = saved;
-    choose_time_step();
     throw;
   }
-  config_ = saved;
   pp_coeffs_ = viscous_coefficients(pp_);
   for (std::size_t k = 0; k < wall_defs_.size(); ++k)
     if (!wall_defs_[k].params) {
@@ -389,6 +383,19 @@ void World::set_time_step(double dt_s) {
     throw;
   }
   config_ = saved;
+}
+
+void World::set_dt_safety(double fraction) {
+  if (!(fraction > 0.0 && fraction <= 1.0))
+    throw SetupError("dt_safety = " + g(fraction) + " must be in (0, 1]");
+  const double old = config_.dt_safety;
+  config_.dt_safety = fraction;
+  try {
+    recheck_time_step();
+  } catch (...) {
+    config_.dt_safety = old;
+    throw;
+  }
 }
 
 void World::recheck_time_step() {

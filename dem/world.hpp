@@ -223,11 +223,15 @@ class World {
   const std::vector<LostPair>& lost_pairs() const { return lost_; }  // at the last rebuild
   void request_rebuild() { rebuild_requested_ = true; }
   // Replace the particle–particle and the default particle–wall laws from the next step on
-  // (contact histories are kept; wall sets with their own law keep it). SetupError if a law
-  // is invalid or the current Δt would be above the new critical step.
+  // (contact histories are kept; wall sets with their own law keep it). An automatic Δt follows
+  // the new critical step; SetupError (nothing changed) if a law is invalid or a fixed Δt would
+  // be above the new critical step.
   void set_contact_params(const ContactParams& particle_particle, const ContactParams& particle_wall);
-  // Change Δt from the next step on (SetupError above the critical step).
+  // Change Δt from the next step on, fixed from then on (SetupError above the critical step).
   void set_time_step(double dt_s);
+  // Change the fraction of the critical step an automatic Δt uses (WorldConfig::dt_safety).
+  void set_dt_safety(double fraction);
+  double dt_safety() const { return config_.dt_safety; }
   // Re-evaluate the critical step after an extension changed its springs (Eqs 16–17 stiffen the
   // bonds at each macro step): an automatic Δt follows it (safety × critical); a fixed Δt that is
   // now above it raises SetupError and the world keeps its previous step information.

@@ -101,8 +101,10 @@ std::string settle_cache_key(const io::CoupledScene& s, int threads) {
   k += "rotor " + num(s.rotor.diameter_m) + " " + num(s.rotor.thickness_m) + " " +
        std::to_string(s.rotor.elements) + " " + num(s.rotor.immersion_m) + "\n";
   k += "contact particle " + contact_text(s.particle_contact) + "\n";
-  k += "contact wall " + contact_text(s.wall_contact) + "\n";
-  k += "dem " + num(s.dem.dt_safety) + " " + num(s.dem.density_scale) + " " + num(s.dem.skin_m) + "\n";
+  // What the settling ran with: the test's walls and step unless [settle] gives its own.
+  k += "contact wall " + contact_text(s.settle.wall_contact.value_or(s.wall_contact)) + "\n";
+  k += "dem " + num(s.settle.dt_safety.value_or(s.dem.dt_safety)) + " " + num(s.dem.density_scale) +
+       " " + num(s.dem.skin_m) + "\n";
   k += "settle " + num(s.settle.min_s) + " " + num(s.settle.max_s) + " " + num(s.settle.kinetic_energy_ratio) + "\n";
   k += "threads " + std::to_string(threads) + " " + dem::to_string(s.balance) + "\n";
   return k;
@@ -114,9 +116,11 @@ fs::path settle_cache_file(const io::CoupledScene& s, int threads) {
   return settle_cache_dir(s.settle) / name;
 }
 
-CachedSettle settle_with_cache(dem::World& world, const io::CoupledScene& scene,
-                               const std::function<void(const std::string&)>& log,
-                               const std::function<void(double, double, double)>& progress) {
+namespace {
+
+CachedSettle settle_or_load(dem::World& world, const io::CoupledScene& scene,
+                            const std::function<void(const std::string&)>& log,
+                            const std::function<void(double, double, double)>& progress) {
   CachedSettle out;
   if (!scene.settle.cache) {
     out.result = settle(world, scene.settle, 0.01, progress);
@@ -167,6 +171,33 @@ CachedSettle settle_with_cache(dem::World& world, const io::CoupledScene& scene,
   io::write_dem_checkpoint(out.file, world, meta, io::DemOutputPosition{}, nullptr, nullptr,
                            {{"settle", [&](H5::Group& g) { write_settle_result(g, key, r); }}});
   if (log) log("settled sample stored in the cache " + out.file.string());
+  return out;
+}
+
+}  // namespace
+
+CachedSettle settle_with_cache(dem::World& world, const io::CoupledScene& scene,
+                               const std::function<void(const std::string&)>& log,
+                               const std::function<void(double, double, double)>& progress) {
+  const io::SettleSpec& spec = scene.settle;
+  if (!spec.wall_contact && !spec.dt_safety) return settle_or_load(world, scene, log, progress);
+  // The settling's own shortcuts, then the test's: the same packing for tests that differ only
+  // in their wall stiffness or time step (a cached packing was settled with these, and restoring
+  // it brings them back, so the test's are set after either way).
+  const dem::ContactParams test_particle = world.particle_params(), test_wall = world.wall_params();
+  const double test_safety = world.dt_safety();
+  world.set_dt_safety(spec.dt_safety.value_or(test_safety));
+  world.set_contact_params(test_particle, spec.wall_contact.value_or(test_wall));
+  CachedSettle out = settle_or_load(world, scene, log, progress);
+  world.set_dt_safety(test_safety);
+  world.set_contact_params(test_particle, test_wall);
+  if (log) {
+    char line[160];
+    std::snprintf(line, sizeof line,
+                  "the test's numerics after the settling: walls k_n = %g N/m, dt = %.4g s (%g x critical)",
+                  test_wall.k_n, world.dt_s(), test_safety);
+    log(line);
+  }
   return out;
 }
 

@@ -44,7 +44,9 @@ struct CachedSettle {
 
 // Brings the initialised, freshly filled `world` of `scene` to its settled state: from the
 // cache when it holds this key, otherwise by settling (driver/settle.hpp) and storing the
-// result. `log` gets one line per event (cache hit, miss, write, waiting for a lock).
+// result. `log` gets one line per event (cache hit, miss, write, waiting for a lock). Where the
+// scene's [settle] gives its own wall law or dt_safety, the settling (and the key) use them and
+// the world has the test's again on return.
 CachedSettle settle_with_cache(dem::World& world, const io::CoupledScene& scene,
                                const std::function<void(const std::string&)>& log = {},
                                const std::function<void(double, double, double)>& progress = {});

@@ -220,6 +220,12 @@ CoupledScene parse_coupled_scene(const std::string& text, const std::string& sou
         NumberRange{0.0, false, 1.0, false, "a ratio in (0, 1)"});
     s.settle.cache = t->string_or("cache", "on", {"on", "off"}) == "on";
     s.settle.cache_dir = t->string_or("cache_dir", "");
+    s.settle.dt_safety = t->optional_number(
+        "dt_safety", NumberRange{0.0, false, 1.0, true, "a fraction of the critical step in (0, 1]"});
+    if (auto c = t->optional_table("contact")) {
+      if (auto w = c->optional_table("wall")) s.settle.wall_contact = contact_or(*w, s.wall_contact);
+      c->finish();
+    }
     t->finish();
   }
   if (auto t = root.optional_table("output")) {

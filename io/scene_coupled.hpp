@@ -100,6 +100,11 @@ struct SettleSpec {
   double kinetic_energy_ratio = 1e-4;  // settled: E_kin < ratio × Σ m g r_mean
   bool cache = true;
   std::string cache_dir;               // "" = $THIXODEM_CACHE_DIR, $XDG_CACHE_HOME/thixodem, ~/.cache/thixodem
+  // The numerical shortcuts of the settling when they differ from the test's ([settle.contact.wall],
+  // [settle] dt_safety; unset = the test's own). They let a convergence study change the test's
+  // wall stiffness or time step on one settled packing: the cache key holds these, not the test's.
+  std::optional<dem::ContactParams> wall_contact;
+  std::optional<double> dt_safety;
 };
 
 struct CoupledOutputSpec {
