@@ -19,6 +19,17 @@ find_package(tomlplusplus 3 REQUIRED CONFIG)
 find_package(CLI11 2 REQUIRED CONFIG)
 find_package(nlohmann_json 3 REQUIRED CONFIG)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(NLopt 2.7 REQUIRED CONFIG)             # libnlopt-dev: BOBYQA for `thixodem calibrate`
+# Open MPI (libopenmpi-dev, pulled in by libsundials-dev anyway): the ranks of an ensemble
+# (driver/ensemble_mpi.cpp, the only file that includes mpi.h). Optional: without it the same
+# commands run their batches in one process.
+find_package(MPI COMPONENTS C)
+if(MPI_C_FOUND)
+  option(THIXODEM_WITH_MPI "run ensembles (thixodem calibrate) over MPI ranks" ON)
+else()
+  set(THIXODEM_WITH_MPI OFF CACHE BOOL "run ensembles (thixodem calibrate) over MPI ranks" FORCE)
+  message(STATUS "thixodem: no MPI found; ensembles run in one process")
+endif()
 if(HDF5_IS_PARALLEL)
   message(FATAL_ERROR "thixodem needs the serial HDF5 (libhdf5-dev); parallel HDF5 was found")
 endif()

@@ -8,6 +8,7 @@ add_executable(thixodem
   cmd_dem.cpp
   cmd_bench_dem.cpp
   cmd_run.cpp
+  cmd_calibrate.cpp
 )
 target_link_libraries(thixodem PRIVATE
   thixodem_kinetics thixodem_dem thixodem_coupling thixodem_io thixodem_driver thixodem_bench_support

@@ -89,18 +89,6 @@ void check_parameters(const kin::KineticParameters& p, const std::string& file) 
   throw io::InputError(file, std::nullopt, key.empty() ? "" : "mortar." + key, what);
 }
 
-kin::PopulationOptions population_options(const io::KineticsOdeSettings& s) {
-  kin::PopulationOptions o;
-  o.reflocculate = s.reflocculate;
-  o.hydration_draw = s.hydration_draw == "proportional" ? kin::HydrationDraw::proportional
-                                                       : kin::HydrationDraw::flocculated;
-  o.rtol = s.rtol;
-  o.atol = s.atol;
-  o.closed_form_rests = s.closed_form_rests;
-  o.closed_form_shear = s.closed_form_shear;
-  return o;
-}
-
 std::string activation_line(const kin::ActivationReport& a) {
   std::string s = "E = " + fmt_num(a.E_used_J_per_mol, 0, 'f') + " J/mol";
   s += a.source == kin::ActivationSource::given ? " (given)" : " (Eq 2 as printed)";
@@ -155,7 +143,7 @@ int run_scenario(const RunArgs& args) {
   // what could only fail when the results are written, tried before the integration
   io::trial_kinetics_outputs(dir, sc.schedule, info);
 
-  kin::PopulationIntegrator integrator(rates, population_options(sc.ode));
+  kin::PopulationIntegrator integrator(rates, io::population_options(sc.ode));
   const kin::PopulationResult result = integrator.run(sc.schedule, times);
 
   io::KineticsSeries series;

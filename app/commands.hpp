@@ -19,6 +19,8 @@ void add_bench_kinetics_command(CLI::App& bench, int& exit_code);
 void add_dem_command(CLI::App& root, int& exit_code);
 // `thixodem run ...` (a coupled kinetics-DEM run of a lab test)   (cmd_run.cpp)
 void add_run_command(CLI::App& root, int& exit_code);
+// `thixodem calibrate ...` (free scene values fitted to targets)  (cmd_calibrate.cpp)
+void add_calibrate_command(CLI::App& root, int& exit_code);
 // `thixodem bench dem ...`                                        (cmd_bench_dem.cpp)
 void add_bench_dem_command(CLI::App& bench, int& exit_code);
 

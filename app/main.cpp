@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
   thixodem::app::add_verify_command(root, exit_code);
   thixodem::app::add_dem_command(root, exit_code);
   thixodem::app::add_run_command(root, exit_code);
+  thixodem::app::add_calibrate_command(root, exit_code);
   CLI::App* bench = root.add_subcommand("bench", "benchmarks (speed against error / throughput)");
   bench->require_subcommand(1);
   thixodem::app::add_bench_kinetics_command(*bench, exit_code);

@@ -15,6 +15,23 @@ add_library(thixodem_driver
   viscometer_run.cpp       # the viscometer test as resumable work units
   viscometer_report.cpp    # summary.json, the torque table
   coupled_run.cpp          # thixodem run: the units through a DEM run session (outputs, checkpoints, restart)
+  evaluation.cpp           # evaluators (scene text -> observables), run as batches over an ensemble pool
+  evaluation_cache.cpp     # one file per finished evaluation, keyed by its scene text
+  evaluators.cpp           # the built-in evaluators (kinetics)
+  calibration.cpp          # thixodem calibrate: NLopt over batches of evaluations
 )
 target_include_directories(thixodem_driver PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(thixodem_driver PUBLIC thixodem_coupling thixodem_io thixodem_dem PRIVATE thixodem_warnings)
+target_link_libraries(thixodem_driver PUBLIC thixodem_coupling thixodem_io thixodem_dem thixodem_ensemble
+                      PRIVATE NLopt::nlopt thixodem_warnings)
+
+# The ensemble pool (driver/ensemble.hpp): MPI ranks or this process. MPI is linked into this
+# library only, and only its ensemble_mpi.cpp includes mpi.h; the HDF5 of every other target
+# stays the serial one.
+add_library(thixodem_ensemble ensemble.cpp)
+target_include_directories(thixodem_ensemble PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(thixodem_ensemble PRIVATE thixodem_warnings)
+if(THIXODEM_WITH_MPI)
+  target_sources(thixodem_ensemble PRIVATE ensemble_mpi.cpp)
+  target_compile_definitions(thixodem_ensemble PRIVATE THIXODEM_WITH_MPI=1)
+  target_link_libraries(thixodem_ensemble PRIVATE MPI::MPI_C)
+endif()

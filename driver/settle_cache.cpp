@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <system_error>
 
+#include "io/content_hash.hpp"
 #include "io/dem_checkpoint.hpp"
 #include "io/hdf5_writer.hpp"
 #include "thixodem_version.hpp"
@@ -18,15 +19,6 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr int cache_format = 1;
-
-std::uint64_t fnv1a(const std::string& s) {
-  std::uint64_t h = 1469598103934665603ULL;
-  for (unsigned char c : s) {
-    h ^= c;
-    h *= 1099511628211ULL;
-  }
-  return h;
-}
 
 std::string num(double x) {
   char b[40];
@@ -109,9 +101,7 @@ std::string settle_cache_key(const io::CoupledScene& s, int threads) {
 }
 
 fs::path settle_cache_file(const io::CoupledScene& s, int threads) {
-  char name[48];
-  std::snprintf(name, sizeof name, "settle-%016" PRIx64 ".h5", fnv1a(settle_cache_key(s, threads)));
-  return settle_cache_dir(s.settle) / name;
+  return settle_cache_dir(s.settle) / ("settle-" + io::content_hash_hex(settle_cache_key(s, threads)) + ".h5");
 }
 
 CachedSettle settle_with_cache(dem::World& world, const io::CoupledScene& scene,

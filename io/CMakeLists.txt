@@ -13,6 +13,7 @@ add_library(thixodem_io
   bonds_clumps_h5.cpp      # bonds, break log and clumps in snapshots; their checkpoint
   scene_coupled.cpp        # the scene of a coupled run (docs/SCENARIO.md)
   dem_checkpoint.cpp       # DIR/checkpoint.h5: the state to continue + where the outputs stood
+  calibration_scene.cpp    # the calibration file of thixodem calibrate; edits of a scene's text
 )
 target_include_directories(thixodem_io PUBLIC ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/generated)
 target_link_libraries(thixodem_io

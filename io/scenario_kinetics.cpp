@@ -383,4 +383,16 @@ std::vector<double> kinetics_output_times(const KineticsScenario& sc) {
   return out;
 }
 
+kinetics::PopulationOptions population_options(const KineticsOdeSettings& s) {
+  kinetics::PopulationOptions o;
+  o.reflocculate = s.reflocculate;
+  o.hydration_draw = s.hydration_draw == "proportional" ? kinetics::HydrationDraw::proportional
+                                                       : kinetics::HydrationDraw::flocculated;
+  o.rtol = s.rtol;
+  o.atol = s.atol;
+  o.closed_form_rests = s.closed_form_rests;
+  o.closed_form_shear = s.closed_form_shear;
+  return o;
+}
+
 }  // namespace thixodem::io

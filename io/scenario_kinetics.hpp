@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "kinetics/parameters.hpp"
+#include "kinetics/population_ode.hpp"
 #include "kinetics/schedule.hpp"
 
 namespace thixodem::io {
@@ -43,6 +44,10 @@ struct KineticsScenario {
   KineticsOutputSettings output;
   std::vector<std::string> assumptions;  // e.g. the rpm -> shear-rate conversion, when used
 };
+
+// The population ODE options of a scenario's [ode] table (how `thixodem kinetics` and the
+// calibration's kinetics evaluator run it).
+kinetics::PopulationOptions population_options(const KineticsOdeSettings& ode);
 
 class TableReader;
 // The mortar of a scenario's root table: `series` (1, 2, 3: the paper's Tables 2 and 4, then

@@ -1,0 +1,21 @@
+# The calibration and its ensembles: scene-text edits, the calibration file's errors, the
+# optimiser loop on an analytic objective, the evaluation cache (resume without repeating a
+# run), a kinetics calibration with a known answer; and `thixodem calibrate` with 1 rank and
+# with `mpirun -n 2`, which must give the same numbers bit for bit.
+add_executable(test_calibration test_calibration.cpp)
+target_link_libraries(test_calibration PRIVATE thixodem_driver Catch2::Catch2WithMain thixodem_warnings)
+target_compile_definitions(test_calibration PRIVATE THIXODEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+catch_discover_tests(test_calibration TEST_PREFIX "calibration: ")
+
+find_program(THIXODEM_MPIRUN NAMES mpirun mpiexec)
+add_test(NAME "calibration: thixodem calibrate gives the same results with 1 rank and with mpirun -n 2"
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/same_results_1_and_2_ranks.sh $<TARGET_FILE:thixodem>
+                 ${PROJECT_SOURCE_DIR}/scenes/examples/calibrate-kinetics.toml "${THIXODEM_MPIRUN}"
+                 ${CMAKE_CURRENT_BINARY_DIR}/ranks "$<BOOL:${THIXODEM_WITH_MPI}>")
+set_tests_properties("calibration: thixodem calibrate gives the same results with 1 rank and with mpirun -n 2"
+                     PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+add_test(NAME "calibration: thixodem calibrate reruns nothing it finished and refuses bad input with exit status 2"
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/calibrate_cli.sh $<TARGET_FILE:thixodem>
+                 ${PROJECT_SOURCE_DIR}/scenes/examples/calibrate-kinetics.toml ${CMAKE_CURRENT_BINARY_DIR}/cli)
+set_tests_properties("calibration: thixodem calibrate reruns nothing it finished and refuses bad input with exit status 2"
+                     PROPERTIES TIMEOUT 120)
