@@ -76,6 +76,8 @@ CalibrationPoint evaluate_point(Loop& loop, const std::vector<double>& p) {
   for (const auto& r : batch.records) {
     pt.runs.push_back(r.observables);
     pt.ranks.push_back(r.rank);
+    pt.run_wall_s.push_back(r.wall_s);
+    pt.run_cached.push_back(r.from_cache);
   }
   const std::size_t repeats = static_cast<std::size_t>(spec.repeats.count);
   for (const auto& t : spec.targets) {
@@ -317,6 +319,8 @@ std::string calibration_json(const io::CalibrationSpec& spec, const CalibrationR
       runs.push_back({{"condition", spec.conditions[c].name},
                       {"repeat", r % static_cast<std::size_t>(spec.repeats.count)},
                       {"rank", p.ranks[r]},
+                      {"cached", static_cast<bool>(p.run_cached[r])},
+                      {"wall_s", p.run_wall_s[r]},
                       {"observables", obs}});
     }
     evals.push_back({{"evaluation", p.index}, {"values", p.values}, {"simulated", p.simulated}, {"residuals", p.residuals},

@@ -42,6 +42,8 @@ struct CalibrationPoint {
   double objective = 0.0;               // Σ residual²
   std::vector<Observables> runs;        // every run's observables (condition-major, then repeat)
   std::vector<int> ranks;               // the rank of each run (0 for a cached run)
+  std::vector<double> run_wall_s;       // the wall time of each run (a cached run: when it ran)
+  std::vector<bool> run_cached;         // whether each run came from the cache
   std::size_t executed = 0, from_cache = 0;
   double wall_s = 0.0;                  // of this point's batch
   bool within_tolerance() const;        // every |residual| <= 1

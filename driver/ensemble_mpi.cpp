@@ -6,15 +6,20 @@
 // i mod K == rank in order; the other ranks send each result to the root with tag i (its
 // length, then the text) and the root receives them in job order after running its own share.
 // Only the thread that initialised MPI calls it (MPI_THREAD_FUNNELED), so the jobs may use
-// OpenMP freely.
+// OpenMP freely. A rank that waits (the root for a result, the others for the next batch)
+// polls its request every millisecond and sleeps in between instead of blocking in MPI: Open
+// MPI's blocking calls spin on a core, which would take that core from the OpenMP threads of
+// the ranks still running (a job lasts seconds to minutes, so a millisecond costs nothing).
 // mpi.h of Open MPI (and MPICH) pulls in the deprecated C++ bindings when compiled as C++,
 // which would need libmpi_cxx; the C API is all this file uses.
 #define OMPI_SKIP_MPICXX 1
 #define MPICH_SKIP_MPICXX 1
 #include <mpi.h>
 
+#include <chrono>
 #include <cstdio>
 #include <exception>
+#include <thread>
 #include <stdexcept>
 
 #include "driver/ensemble_mpi.hpp"
@@ -29,6 +34,15 @@ void check(int rc, const char* what) {
   if (rc != MPI_SUCCESS) throw std::runtime_error(std::string("MPI: ") + what + " failed");
 }
 
+void wait_sleeping(MPI_Request& request) {
+  for (;;) {
+    int done = 0;
+    check(MPI_Test(&request, &done, MPI_STATUS_IGNORE), "MPI_Test");
+    if (done) return;
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+}
+
 class MpiPool final : public EnsemblePool {
  public:
   explicit MpiPool(EnsembleJobFunction job) : job_(std::move(job)) {
@@ -38,9 +52,11 @@ class MpiPool final : public EnsemblePool {
     MPI_Comm_size(MPI_COMM_WORLD, &size_);
   }
   ~MpiPool() override {
-    if (rank_ == 0 && !stopped_) {
-      int cmd = command_stop;
-      MPI_Bcast(&cmd, 1, MPI_INT, 0, MPI_COMM_WORLD);
+    if (rank_ == 0) {
+      try {
+        send_command(command_stop);
+      } catch (...) {
+      }
     }
     MPI_Finalize();
   }
@@ -50,8 +66,7 @@ class MpiPool final : public EnsemblePool {
 
   std::vector<std::string> run(const std::vector<std::string>& jobs) override {
     if (rank_ != 0) throw std::logic_error("EnsemblePool::run is the root's");
-    int cmd = command_batch;
-    check(MPI_Bcast(&cmd, 1, MPI_INT, 0, MPI_COMM_WORLD), "MPI_Bcast");
+    send_command(command_batch);
     broadcast_batch(jobs);
     std::vector<std::string> out(jobs.size());
     for (std::size_t i = 0; i < jobs.size(); ++i)
@@ -61,7 +76,9 @@ class MpiPool final : public EnsemblePool {
       if (from == 0) continue;
       const int tag = static_cast<int>(i);
       long long n = 0;
-      check(MPI_Recv(&n, 1, MPI_LONG_LONG, from, tag, MPI_COMM_WORLD, MPI_STATUS_IGNORE), "MPI_Recv");
+      MPI_Request request;
+      check(MPI_Irecv(&n, 1, MPI_LONG_LONG, from, tag, MPI_COMM_WORLD, &request), "MPI_Irecv");
+      wait_sleeping(request);
       out[i].resize(static_cast<std::size_t>(n));
       check(MPI_Recv(out[i].data(), static_cast<int>(n), MPI_CHAR, from, tag, MPI_COMM_WORLD, MPI_STATUS_IGNORE),
             "MPI_Recv");
@@ -73,7 +90,9 @@ class MpiPool final : public EnsemblePool {
     if (rank_ == 0) return;
     for (;;) {
       int cmd = command_stop;
-      check(MPI_Bcast(&cmd, 1, MPI_INT, 0, MPI_COMM_WORLD), "MPI_Bcast");
+      MPI_Request request;
+      check(MPI_Ibcast(&cmd, 1, MPI_INT, 0, MPI_COMM_WORLD, &request), "MPI_Ibcast");
+      wait_sleeping(request);
       if (cmd == command_stop) return;
       const std::vector<std::string> jobs = receive_batch();
       for (std::size_t i = 0; i < jobs.size(); ++i) {
@@ -88,6 +107,14 @@ class MpiPool final : public EnsemblePool {
   }
 
  private:
+  // The command word: a non-blocking broadcast on every rank (a blocking and a non-blocking
+  // collective do not match in MPI).
+  static void send_command(int cmd) {
+    MPI_Request request;
+    check(MPI_Ibcast(&cmd, 1, MPI_INT, 0, MPI_COMM_WORLD, &request), "MPI_Ibcast");
+    wait_sleeping(request);
+  }
+
   std::string run_job(const std::string& job) {
     try {
       return job_(job);
@@ -134,7 +161,6 @@ class MpiPool final : public EnsemblePool {
   EnsembleJobFunction job_;
   int rank_ = 0;
   int size_ = 1;
-  bool stopped_ = false;
 };
 
 }  // namespace

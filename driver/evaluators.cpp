@@ -7,11 +7,17 @@
 //   Eqs 16–17 at that x_f (k_nt_N_per_m, k_st_N_per_m) and the schedule's end (t_end_min).
 //   Milliseconds per run for the paper's schedules: the cheap, deterministic evaluator of the
 //   calibration's tests and examples.
+// dem: the DEM scene of `thixodem dem` (io/scene_dem.hpp) run for its duration, without
+//   outputs; the observables are the world's energies at the end (kinetic_J: translational +
+//   rotational, gravitational_J, elastic_J) and its end time (t_end_s). Seconds per run for
+//   the bundled scenes: a real DEM load for ensembles (bench/ensemble).
 #include <algorithm>
+#include <optional>
 
 #include "driver/evaluation.hpp"
 #include "io/input_error.hpp"
 #include "io/scenario_kinetics.hpp"
+#include "io/scene_dem.hpp"
 #include "kinetics/bond_stiffness.hpp"
 #include "kinetics/population_ode.hpp"
 #include "kinetics/rates.hpp"
@@ -47,8 +53,30 @@ Evaluator kinetics_evaluator() {
   return e;
 }
 
+Evaluator dem_evaluator() {
+  Evaluator e;
+  e.name = "dem";
+  e.description = "the DEM scene of `thixodem dem` run for its duration; the energies at its end";
+  e.observables = {"kinetic_J", "gravitational_J", "elastic_J", "t_end_s"};
+  e.check = [](const EvaluationInput& in) { io::parse_dem_scene(in.scene_text, in.source_name); };
+  e.run = [](const EvaluationInput& in) {
+    const io::DemScene scene = io::parse_dem_scene(in.scene_text, in.source_name);
+    const auto world = io::build_dem_world(scene, in.threads > 0 ? std::optional<int>(in.threads) : std::nullopt);
+    world->advance(io::steps_for(scene, world->dt_s()));
+    const dem::EnergyReport en = world->energies();
+    return Observables{{"kinetic_J", en.kinetic_translational + en.kinetic_rotational},
+                       {"gravitational_J", en.gravitational},
+                       {"elastic_J", en.elastic},
+                       {"t_end_s", world->time_s()}};
+  };
+  return e;
+}
+
 }  // namespace
 
-void add_builtin_evaluators(EvaluatorRegistry& registry) { registry.add(kinetics_evaluator()); }
+void add_builtin_evaluators(EvaluatorRegistry& registry) {
+  registry.add(kinetics_evaluator());
+  registry.add(dem_evaluator());
+}
 
 }  // namespace thixodem::driver

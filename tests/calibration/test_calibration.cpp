@@ -294,3 +294,33 @@ TEST_CASE("kinetics calibration: recovers the Table 2 water viscosity from x_f c
   CHECK(best.p[0] == Approx(1.0).epsilon(1e-3));
   CHECK(best.values[0] == Approx(0.001).epsilon(1e-3));
 }
+
+TEST_CASE("dem calibration: recovers a sphere's density from the kinetic energy of its free fall") {
+  // One sphere (r = 2 mm) falls from rest for 1000 steps of 1e-4 s: v = g t = 0.981 m/s
+  // exactly for any consistent integrator, so its kinetic energy is ½ m (g t)² with
+  // m = ρ 4/3 π r³; the target is that energy at ρ = 2000 kg/m³, computed here by hand.
+  const fs::path d = scratch("dem");
+  write(d / "fall.toml", "name = \"fall\"\ndt_s = 1e-4\nsteps = 1000\nthreads = 1\ngravity_m_per_s2 = [0.0, 0.0, -9.81]\n"
+                         "domain_min_mm = [-50.0, -50.0, 900.0]\ndomain_max_mm = [50.0, 50.0, 1010.0]\n"
+                         "[contact.particle]\nk_n_N_per_m = 1000\nk_s_N_per_m = 100\nfriction = 0.2\n"
+                         "[[sphere]]\nx_mm = [0.0, 0.0, 1000.0]\nr_mm = 2.0\ndensity_kg_per_m3 = 1000  # a guess\n");
+  const double pi = 3.14159265358979323846;
+  const double m = 2000.0 * 4.0 / 3.0 * pi * std::pow(2e-3, 3);
+  const double v = 9.81 * 0.1;
+  char target[64];
+  std::snprintf(target, sizeof target, "%.17g", 0.5 * m * v * v);
+  write(d / "c.toml", "base_scene = \"fall.toml\"\nevaluator = \"dem\"\n"
+                      "[[free]]\nkey = \"sphere[1].density_kg_per_m3\"\nmode = \"absolute\"\nlower = 500\nupper = 4000\nstart = 1000\n"
+                      "[[target]]\nobservable = \"kinetic_J\"\nvalue = " + std::string(target) +
+                      "\ntolerance = 1e-12\nsource = \"by hand: ½ m (g t)²\"\n[optimiser]\nmax_evaluations = 40\nxtol_rel = 1e-12\n");
+  const auto spec = io::read_calibration(d / "c.toml");
+  auto pool = driver::make_serial_pool(driver::run_evaluation_job);
+  const auto r = driver::run_calibration(spec, *pool, {});
+  const auto& best = r.points[r.best];
+  CHECK(best.within_tolerance());
+  CHECK(best.values[0] == Approx(2000.0).epsilon(1e-6));
+  CHECK(best.runs[0].at("t_end_s") == Approx(0.1).epsilon(1e-12));
+  // the calibrated scene: the [[sphere]] line replaced, its comment kept
+  const std::string scene = driver::calibrated_scene_text(spec, r, "calibrated (test)");
+  CHECK(has(scene, "  # calibrated (test): was 1000; a guess\n"));
+}
