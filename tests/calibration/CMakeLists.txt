@@ -19,3 +19,9 @@ add_test(NAME "calibration: thixodem calibrate reruns nothing it finished and re
                  ${PROJECT_SOURCE_DIR}/scenes/examples/calibrate-kinetics.toml ${CMAKE_CURRENT_BINARY_DIR}/cli)
 set_tests_properties("calibration: thixodem calibrate reruns nothing it finished and refuses bad input with exit status 2"
                      PROPERTIES TIMEOUT 120)
+add_test(NAME "calibration: a calibration killed with SIGKILL (one process, one of two MPI ranks) reruns only its unfinished runs"
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/kill_and_resume.sh $<TARGET_FILE:thixodem>
+                 ${PROJECT_SOURCE_DIR}/scenes/dem/settle.toml ${CMAKE_CURRENT_BINARY_DIR}/kill "${THIXODEM_MPIRUN}"
+                 "$<BOOL:${THIXODEM_WITH_MPI}>")
+set_tests_properties("calibration: a calibration killed with SIGKILL (one process, one of two MPI ranks) reruns only its unfinished runs"
+                     PROPERTIES TIMEOUT 300)
