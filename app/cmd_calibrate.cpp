@@ -58,6 +58,7 @@ int run_calibrate(const CalibrateArgs& a) {
     return 0;
   }
   const io::CalibrationSpec spec = io::read_calibration(a.file);
+  driver::check_calibration(spec, a.threads);  // bad input: exit 2 before DIR is made
   const fs::path dir = a.out_dir.empty() ? fs::path("out") / fs::path(a.file).stem() : fs::path(a.out_dir);
   fs::create_directories(dir);
   std::unique_ptr<io::DirectoryLock> lock;

@@ -183,6 +183,16 @@ void check_calibration(const io::CalibrationSpec& spec, int threads) {
   e->check({spec.base_scene_text, spec.base_scene_source, threads});
   std::vector<double> start;
   for (const auto& f : spec.free) start.push_back(f.start);
+  if (spec.repeats.count > 1) {  // the seed of the last repeat, at the start point
+    try {
+      e->check({io::edit_scene_text(spec.base_scene_text, io::run_edits(spec, start, 0, spec.repeats.count - 1)),
+                run_source(spec, 0), threads});
+    } catch (const std::exception& ex) {
+      throw io::InputError(spec.source_name, spec.repeats.line, "repeats.seed_key",
+                           "with " + spec.repeats.seed_key + " = " + std::to_string(spec.repeats.first_seed + spec.repeats.count - 1) +
+                               " the scene is refused: " + ex.what());
+    }
+  }
   for (std::size_t i = 0; i < spec.free.size(); ++i) {
     for (const char* which : {"start", "lower", "upper"}) {
       std::vector<double> p = start;

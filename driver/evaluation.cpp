@@ -107,7 +107,7 @@ EvaluationBatch run_evaluations(EnsemblePool& pool, const std::vector<Evaluation
                         .dump());
   }
   if (!cache_dir.empty() && !pending.empty()) fs::create_directories(cache_dir);
-  const std::vector<std::string> results = pool.run(texts);
+  const std::vector<std::string> results = pending.empty() ? std::vector<std::string>{} : pool.run(texts);
   std::string failures;
   for (std::size_t k = 0; k < pending.size(); ++k) {
     const nlohmann::json r = nlohmann::json::parse(results.at(k));

@@ -431,6 +431,7 @@ CalibrationSpec parse_calibration(std::string text, std::string source_name, con
   }
 
   if (auto r = root.optional_table("repeats")) {
+    spec.repeats.line = r->line();
     spec.repeats.count = static_cast<int>(r->integer_or("count", 1, NumberRange::closed(1, 1000)));
     spec.repeats.seed_key = r->string_or("seed_key", "seed");
     try {

@@ -120,6 +120,7 @@ struct RepeatSettings {
   int count = 1;                  // runs per condition and point, with seeds seed, seed+1, ...
   std::string seed_key = "seed";  // the scene key that holds the seed (only set when count > 1)
   long first_seed = 1;            // the base scene's seed (1 when it sets none)
+  long line = 0;                  // of [repeats] (0: absent)
 };
 
 enum class OptimiserMethod { bobyqa, neldermead };

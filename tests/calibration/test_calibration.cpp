@@ -47,7 +47,8 @@ std::vector<std::string> lines_of(const std::string& s) {
 }
 
 // The analytic evaluator: a scene `a = .., b = ..` gives f1 = a + b and f2 = a - 2 b, so the
-// targets f1 = 4, f2 = 1 are met at exactly a = 3, b = 1 (solved by hand). Counts its runs.
+// targets f1 = 4, f2 = 1 are met at exactly a = 3, b = 1 (solved by hand). A `seed` adds the
+// "noise" 0.1 (seed - 1.5) to f1, which the mean over seeds 1 and 2 cancels. Counts its runs.
 std::atomic<int> analytic_runs{0};
 void register_analytic_evaluator() {
   driver::Evaluator e;
@@ -58,13 +59,16 @@ void register_analytic_evaluator() {
     io::TableReader r = io::TomlDocument::from_string(in.scene_text, in.source_name).root();
     r.number("a", io::NumberRange::closed(-10, 10));
     r.number("b", io::NumberRange::closed(-10, 10));
+    r.optional_integer("seed", io::NumberRange::closed(1, 2));
     r.finish();
   };
   e.run = [](const driver::EvaluationInput& in) {
     ++analytic_runs;
     io::TableReader r = io::TomlDocument::from_string(in.scene_text, in.source_name).root();
     const double a = r.number("a"), b = r.number("b");
-    return driver::Observables{{"f1", a + b}, {"f2", a - 2 * b}};
+    const auto seed = r.optional_integer("seed");
+    const double noise = seed ? 0.1 * (static_cast<double>(*seed) - 1.5) : 0.0;
+    return driver::Observables{{"f1", a + b + noise}, {"f2", a - 2 * b}};
   };
   driver::evaluator_registry().add(e);
 }
@@ -193,6 +197,8 @@ TEST_CASE("calibration file: each bad input is an InputError naming file, line a
   CHECK_THAT(error(head + free_a + target + "[optimiser]\nmethd = \"bobyqa\"\n"), Catch::Contains("c.toml:15: key 'optimiser.methd'"));
   CHECK_THAT(error("base_scene = \"scene.toml\"\nevaluator = \"nope\"\n" + free_a + target), Catch::Contains("c.toml:2: key 'evaluator'"));
   CHECK_THAT(error("base_scene = \"missing.toml\"\nevaluator = \"test-analytic\"\n" + free_a + target), Catch::Contains("c.toml:1: key 'base_scene'"));
+  // repeats with a seed the scene's reader refuses (it takes seeds 1 and 2)
+  CHECK_THAT(error(head + free_a + target + "[repeats]\ncount = 3\n"), Catch::Contains("c.toml:14: key 'repeats.seed_key'"));
   // a bound the scene's own reader refuses (the analytic reader takes a, b in [-10, 10])
   CHECK_THAT(error(head + "[[free]]\nkey = \"a\"\nmode = \"absolute\"\nlower = -20\nupper = 1\nstart = 0\n" + target), Catch::Contains("c.toml:6: key 'free[1].lower'"));
 }
@@ -219,6 +225,24 @@ TEST_CASE("calibration loop: finds the known minimum of an analytic objective, e
   CHECK(has(scene, "# the analytic scene\na = "));
   CHECK(has(scene, "  # calibrated (test): was 0.5; first\nb = "));
   CHECK(has(scene, "  # calibrated (test): was -0.5; second\n"));
+}
+
+TEST_CASE("calibration loop: repeats with other seeds are averaged, one batch of runs per point") {
+  register_analytic_evaluator();
+  const fs::path d = scratch("repeats");
+  write(d / "scene.toml", "a = 0.5\nb = -0.5\nseed = 1\n");
+  write(d / "calibration.toml", analytic_calibration(200, true) + "[repeats]\ncount = 2\n");
+  const auto spec = io::read_calibration(d / "calibration.toml");
+  auto pool = driver::make_serial_pool(driver::run_evaluation_job);
+  const auto r = driver::run_calibration(spec, *pool, {});
+  const auto& best = r.points[r.best];
+  CHECK(best.within_tolerance());
+  CHECK(best.values[0] == Approx(3.0).margin(1e-3));
+  CHECK(best.values[1] == Approx(1.0).margin(1e-3));
+  REQUIRE(best.runs.size() == 2);  // seeds 1 and 2: f1 differs by the noise, the mean is a + b
+  CHECK(best.runs[1].at("f1") - best.runs[0].at("f1") == Approx(0.1));
+  CHECK(best.simulated[0] == Approx((best.runs[0].at("f1") + best.runs[1].at("f1")) / 2));
+  CHECK(r.executed == 2 * r.points.size());
 }
 
 TEST_CASE("evaluation cache: a stopped calibration resumes and runs only what it had not finished") {
