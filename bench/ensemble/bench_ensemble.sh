@@ -7,6 +7,11 @@
 # (--threads 1), so K ranks use K cores. Each rank count runs in a fresh output directory (no
 # cache), and the evaluations must come out the same bit for bit.
 # Usage: bench/ensemble/bench_ensemble.sh build/app/thixodem [WORKDIR] [DURATION_S] [RANKS...]
+# SESSION_PER_RANK=1: each rank (and the 1-rank process) runs in a session of its own (setsid),
+# so that Linux's autogroup scheduling (/proc/sys/kernel/sched_autogroup_enabled) gives each
+# the CPU share of a session: with autogroup on, all the ranks of one terminal session share
+# ONE session's share against the machine's other sessions, so on a busy shared machine K
+# ranks get no more CPU than one process (on a cluster node, each rank has its own core).
 set -eu
 exe=$(realpath "$1"); work=${2:-out/bench-ensemble}; duration=${3:-0.1}; shift $(( $# < 3 ? $# : 3 ))
 ranks=("$@"); [[ ${#ranks[@]} -gt 0 ]] || ranks=(1 2)
@@ -24,10 +29,11 @@ sed -E "s/^duration_s = [0-9.]+/duration_s = $duration/" "$src/scenes/dem/settle
   echo '[optimiser]'; echo 'max_evaluations = 1'
 } > "$work/calibrate-settle.toml"
 echo "$(date -u '+%F %T') UTC, git $(git -C "$src" rev-parse --short HEAD), $(nproc) CPUs, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2)"
-echo "load before: $(cut -d' ' -f1-3 /proc/loadavg)"
+echo "load before: $(cut -d' ' -f1-3 /proc/loadavg); autogroup $(cat /proc/sys/kernel/sched_autogroup_enabled 2>/dev/null || echo '?'), a session per rank: ${SESSION_PER_RANK:-0}"
 printf "%6s %16s %18s  %s\n" ranks "command wall [s]" "batch of 4 [s]" "each run: rank, wall [s]"
 for k in "${ranks[@]}"; do
-  if [[ $k -eq 1 ]]; then cmd=("$exe"); else cmd=(mpirun --allow-run-as-root --oversubscribe -n "$k" "$exe"); fi
+  wrap=(); [[ "${SESSION_PER_RANK:-0}" == 1 ]] && wrap=(setsid -w)
+  if [[ $k -eq 1 ]]; then cmd=("${wrap[@]}" "$exe"); else cmd=(mpirun --allow-run-as-root --oversubscribe -n "$k" "${wrap[@]}" "$exe"); fi
   t0=$(date +%s.%N)
   "${cmd[@]}" calibrate "$work/calibrate-settle.toml" -o "$work/k$k" --threads 1 -q
   t1=$(date +%s.%N)
