@@ -18,6 +18,14 @@ namespace {
 
 std::string num(double x) { return io::shortest_number_text(x); }
 
+// A CSV header field: quoted (RFC 4180) when it holds a comma, a quote or a line break.
+std::string csv_field(const std::string& s) {
+  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
+  std::string q = "\"";
+  for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
+}
+
 std::string short_num(double x) {
   char b[32];
   std::snprintf(b, sizeof b, "%.6g", x);
@@ -278,8 +286,9 @@ std::string calibrated_scene_text(const io::CalibrationSpec& spec, const Calibra
 
 std::string evaluations_csv(const io::CalibrationSpec& spec, const CalibrationResult& result) {
   std::string s = "evaluation";
-  for (const auto& f : spec.free) s += "," + f.key;
-  for (const auto& t : spec.targets) s += "," + t.condition + ":" + t.observable + "," + t.condition + ":" + t.observable + ":residual";
+  for (const auto& f : spec.free) s += "," + csv_field(f.key);
+  for (const auto& t : spec.targets)
+    s += "," + csv_field(t.condition + ":" + t.observable) + "," + csv_field(t.condition + ":" + t.observable + ":residual");
   s += ",objective\n";
   for (const auto& p : result.points) {
     s += std::to_string(p.index);
