@@ -2,7 +2,11 @@
 //
 // A coupled run (docs/COUPLING.md): one lab test of the paper on one sample, the kinetics and
 // the DEM feeding each other at every macro step. `test = "viscometer"`: the B-type viscometer's
-// torque–speed hysteresis loops at the scene's rest times (Figs 7–10).
+// torque–speed hysteresis loops at the scene's rest times (Figs 7–10). `test = "flow-table"`: the
+// flow table's spread at each test time, a fresh cone each (Figs 2–3, Table 1;
+// driver/flowtable_run.hpp): DIR/summary.json, DIR/rest-<t>min/ (the DEM's outputs, the spread's
+// series flowtable.csv, checkpoint.h5, outcome.json) and DIR/topview.png
+// (validation/plot_flowtable.py).
 //
 // Prints the set-up (particles, time step, geometry, settling or its cache), a line per speed
 // level (torque, shear rate, DEM window, ETA), the torque table and the loop areas at the end;
@@ -29,6 +33,7 @@
 #include "app/text_format.hpp"
 #include "app/stop_signals.hpp"
 #include "driver/coupled_run.hpp"
+#include "driver/flowtable_run.hpp"
 #include "driver/viscometer_report.hpp"
 #include "io/input_error.hpp"
 #include "io/scene_coupled.hpp"
@@ -74,6 +79,68 @@ void plot_loops(const fs::path& summary, bool quiet) {
     std::cerr << "loops.png not drawn (python3-matplotlib missing? .ci/deps installs it)\n";
 }
 
+// validation/plot_flowtable.py: the top view of each test's final deposit (topview.png).
+void plot_topview(const fs::path& summary, bool quiet) {
+  const fs::path script = fs::path(THIXODEM_SOURCE_DIR) / "validation" / "plot_flowtable.py";
+  if (!fs::exists(script) || !fs::exists("/usr/bin/python3")) {
+    if (!quiet) std::cerr << "topview.png not drawn: " << script << " or /usr/bin/python3 missing\n";
+    return;
+  }
+  const std::string cmd = "/usr/bin/python3 '" + script.string() + "' '" + summary.string() +
+                          "'" + (quiet ? " > /dev/null 2>&1" : "");
+  if (std::system(cmd.c_str()) != 0 && !quiet)
+    std::cerr << "topview.png not drawn (python3-matplotlib or h5py missing? .ci/deps installs them)\n";
+}
+
+int run_flow_table_command(const RunArgs& a, const io::CoupledScene& scene, const fs::path& scene_file) {
+  driver::FlowTableRunOptions o;
+  const fs::path dir = a.out_dir            ? fs::path(*a.out_dir)
+                       : !a.restart.empty() ? fs::path(a.restart)
+                                            : fs::path("out") / scene.name;
+  o.dir = dir;
+  if (!a.restart.empty()) o.restart_from = fs::path(a.restart);
+  o.stop_requested = &stop_signal;
+  if (!a.quiet) {
+    o.log = [](const std::string& line) { std::cerr << line << std::endl; };
+    std::cout << "scene " << scene.name << " (" << scene.source_name << "): flow table, series "
+              << (scene.series ? std::to_string(*scene.series) : std::string("custom")) << ", "
+              << scene.sample.particles << " particles, test times " << list_text(scene.rest_min)
+              << " min (a fresh cone each), " << scene.drops.count << " table drops, "
+              << io::to_string(scene.shear_model) << " kinetics" << std::endl;
+  }
+  const driver::FlowTableRunResult r = driver::run_flow_table_run(scene, o);
+  if (r.interrupted) {
+    std::cerr << "thixodem: interrupted (signal " << static_cast<int>(stop_signal)
+              << "): the outputs so far and the checkpoint " << r.checkpoint.string()
+              << " written; continue with: thixodem run " << scene_file.string() << " --restart "
+              << dir.string() << (a.threads ? " --threads " + std::to_string(*a.threads) : std::string()) << "\n";
+    return 128 + static_cast<int>(stop_signal);
+  }
+  if (r.faulted) {
+    std::cerr << "thixodem: the run stopped: " << r.fault_message << "\n"
+              << "thixodem: the outputs so far are kept with status \"faulted\"; the last checkpoint is "
+              << r.checkpoint.string() << "\n";
+    return 1;
+  }
+  if (!a.quiet) {
+    std::cout << "rest (min)  spread (mm)  x (mm)   y (mm)   Table 1 (mm)  at rest  DEM s   wall s\n";
+    for (const driver::FlowTableOutcome& t : r.tests) {
+      const auto paper = driver::table1_diameter_mm(scene.series, t.rest_min);
+      char b[200];
+      std::snprintf(b, sizeof b, "%10g  %11.1f  %7.1f  %7.1f  %12s  %7s  %6.2f  %7.1f\n", t.rest_min,
+                    t.spread_diameter_mm, t.diameters_mm[0], t.diameters_mm[1],
+                    paper ? g(*paper).c_str() : "-", t.came_to_rest ? "yes" : "NO", t.dem_time_s, t.wall_s);
+      std::cout << b;
+    }
+  }
+  plot_topview(r.summary, a.quiet);
+  if (!a.quiet)
+    std::cout << "wrote " << r.summary.string() << ", " << (dir / "topview.png").string() << " and per test "
+              << (dir / "rest-<t>min").string() << "/ (flowtable.csv, dem.h5 + dem.xdmf) in "
+              << duration_text(r.info.wall_s) << std::endl;
+  return 0;
+}
+
 int run_command(const RunArgs& a) {
   const StopOnSignals signals;  // from the start: a signal during the set-up stops at the first unit
   const fs::path scene_file = a.scene.empty() ? default_scene() : fs::path(a.scene);
@@ -86,6 +153,7 @@ int run_command(const RunArgs& a) {
   if (a.threads) scene.threads = *a.threads;
   if (a.out_dir && a.out_dir->empty())
     throw io::InputError("-o", std::nullopt, "output", "expected an output directory, got an empty name");
+  if (scene.test == io::CoupledTest::flow_table) return run_flow_table_command(a, scene, scene_file);
   driver::CoupledRunOptions o;
   o.dir = a.out_dir               ? fs::path(*a.out_dir)
           : !a.restart.empty()    ? fs::path(a.restart)
@@ -148,7 +216,7 @@ int run_command(const RunArgs& a) {
 void add_run_command(CLI::App& root, int& exit_code) {
   auto args = std::make_shared<RunArgs>();
   CLI::App* cmd = root.add_subcommand(
-      "run", "a coupled kinetics-DEM run of a lab test (test = \"viscometer\"): docs/COUPLING.md");
+      "run", "a coupled kinetics-DEM run of a lab test (test = \"viscometer\" or \"flow-table\"): docs/COUPLING.md");
   cmd->add_option("scene", args->scene,
                   "coupled scene (TOML; docs/COUPLING.md); default scenes/demo-viscometer.toml, a "
                   "reduced viscometer loop of a few minutes")

@@ -1,7 +1,7 @@
 # driver: the time loops of a run. It owns when rows, snapshots and checkpoints are written, the
 # stop requests and the fault path; io/ only reads and writes the files. The DEM run of
 # `thixodem dem`, and the coupled macro-step loop of `thixodem run` with its lab tests (the
-# B-type viscometer) and what they read from a run (steady torques, loop areas). Depends on
+# B-type viscometer, the flow table) and what they read from a run (steady torques, loop areas). Depends on
 # coupling (so on dem and kinetics) and io; dem, kinetics and io never include it
 # (tests/module_boundaries.cmake).
 add_library(thixodem_driver
@@ -10,11 +10,15 @@ add_library(thixodem_driver
   settle.cpp               # settling a filled sample until it is at rest
   settle_cache.cpp         # the settled sample cached on disk, keyed by its inputs
   coupled_sample.cpp       # the macro step: DEM, shear rate, kinetics, reclassification, stiffness
+  sample_assembly.cpp      # what every coupled test's sample has: bond law, bonds, clumps, the coupled sample
   viscometer_analysis.cpp  # protocol, steady torque, loop areas
   viscometer_sample.cpp    # the viscometer's sample as a DEM world, assembled with bonds and clumps
   viscometer_run.cpp       # the viscometer test as resumable work units
   viscometer_report.cpp    # summary.json, the torque table
   coupled_run.cpp          # thixodem run: the units through a DEM run session (outputs, checkpoints, restart)
+  flowtable_analysis.cpp   # the flow table's spread as a ruler measures it
+  flowtable_sample.cpp     # the flow table's sample: cone with its filling collar, table, fill
+  flowtable_run.cpp        # the flow-table test: fresh samples, rest, lift, drops, spread; outputs, restart
 )
 target_include_directories(thixodem_driver PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(thixodem_driver PUBLIC thixodem_coupling thixodem_io thixodem_dem PRIVATE thixodem_warnings)

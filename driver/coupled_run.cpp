@@ -210,10 +210,7 @@ CoupledRunResult run_viscometer(const io::CoupledScene& scene, const CoupledRunO
                                 [&](const H5::Group& g) { saved = read_section(g); });
   }
 
-  CoupledSampleOptions so;
-  so.ode = population_options_for(scene);
-  so.seed = scene.seed;
-  so.strain.neighbour_factor = scene.coupling.strain_neighbour_factor;
+  const CoupledSampleOptions so = coupled_sample_options_for(scene);
   CachedSettle cached;
   auto settle_or_restore = [&](dem::World& w) -> SettleResult {
     if (ck) {

@@ -97,9 +97,15 @@ std::string settle_cache_key(const io::CoupledScene& s, int threads) {
   k += "sample " + std::to_string(s.sample.particles) + " " + num(s.sample.r_min_m) + " " +
        num(s.sample.r_max_m) + " " + num(s.sample.density_kg_per_m3) + " " +
        num(s.sample.fill_solid_fraction) + " seed " + std::to_string(s.seed) + "\n";
-  k += "beaker " + num(s.beaker.inner_diameter_m) + "\n";
-  k += "rotor " + num(s.rotor.diameter_m) + " " + num(s.rotor.thickness_m) + " " +
-       std::to_string(s.rotor.elements) + " " + num(s.rotor.immersion_m) + "\n";
+  if (s.test == io::CoupledTest::flow_table) {
+    k += "cone " + num(s.cone.top_diameter_m) + " " + num(s.cone.bottom_diameter_m) + " " +
+         num(s.cone.height_m) + "\n";
+    k += "table " + num(s.table.diameter_m) + "\n";
+  } else {
+    k += "beaker " + num(s.beaker.inner_diameter_m) + "\n";
+    k += "rotor " + num(s.rotor.diameter_m) + " " + num(s.rotor.thickness_m) + " " +
+         std::to_string(s.rotor.elements) + " " + num(s.rotor.immersion_m) + "\n";
+  }
   k += "contact particle " + contact_text(s.particle_contact) + "\n";
   k += "contact wall " + contact_text(s.wall_contact) + "\n";
   k += "dem " + num(s.dem.dt_safety) + " " + num(s.dem.density_scale) + " " + num(s.dem.skin_m) + "\n";

@@ -10,8 +10,6 @@
 #include "dem/packing.hpp"
 #include "dem/walls.hpp"
 #include "io/input_error.hpp"
-#include "kinetics/bond_stiffness.hpp"
-#include "kinetics/rates.hpp"
 
 namespace thixodem::driver {
 namespace {
@@ -110,23 +108,6 @@ std::unique_ptr<dem::World> build_viscometer_world(const io::CoupledScene& s, Vi
   return world;
 }
 
-dem::BondLaw bond_law_for(const io::CoupledScene& s, double x_f) {
-  const kinetics::BondStiffness k = kinetics::bond_stiffness_eq16_17(s.kinetics, x_f);
-  dem::BondLaw law;
-  law.k_n = k.k_nt_N_per_m;
-  law.k_s = k.k_st_N_per_m;
-  law.sigma_c = s.bonds.sigma_c_Pa;
-  law.tau_c = s.bonds.tau_c_Pa;
-  law.radius_coefficient = s.bonds.radius_factor;
-  return law;
-}
-
-kinetics::PopulationOptions population_options_for(const io::CoupledScene& s) {
-  kinetics::PopulationOptions o;
-  o.reflocculate = s.shear_model == io::ShearModel::refloc;
-  return o;
-}
-
 std::unique_ptr<ViscometerAssembly> assemble_viscometer(
     const io::CoupledScene& s, const std::function<SettleResult(dem::World&)>& settle_or_restore,
     const CoupledSampleOptions& options) {
@@ -141,14 +122,10 @@ std::unique_ptr<ViscometerAssembly> assemble_viscometer(
   a->rotor_set = *a->world->find_wall_set(rotor_wall);
   a->settling = settle_or_restore(*a->world);
   a->bed_surface_m = bed_surface(*a->world);
-  a->bonds = std::make_unique<dem::BondNetwork>(bond_law_for(s, 0.0));
-  a->bonds->set_break_log(false);  // the coupled series counts the ends per macro step
-  a->clumps = std::make_unique<dem::ClumpSystem>();
-  a->world->set_bonded_law(a->bonds.get());
-  a->world->add_extension(a->clumps.get());
-  const kinetics::Rates rates = kinetics::derive_rates(s.kinetics);
-  a->sample = std::make_unique<CoupledSample>(*a->world, *a->bonds, *a->clumps, s.kinetics, options,
-                                              kinetics::initial_population_state(rates, 0.0));
+  CoupledParts parts = attach_coupling(*a->world, s, options);
+  a->bonds = std::move(parts.bonds);
+  a->clumps = std::move(parts.clumps);
+  a->sample = std::move(parts.sample);
   return a;
 }
 

@@ -23,6 +23,7 @@
 #include "dem/clump_system.hpp"
 #include "dem/world.hpp"
 #include "driver/coupled_sample.hpp"
+#include "driver/sample_assembly.hpp"
 #include "driver/settle.hpp"
 #include "io/scene_coupled.hpp"
 
@@ -56,12 +57,6 @@ ViscometerGeometry viscometer_geometry(const io::CoupledScene& scene);
 // [rotor]) when the fill does not fit.
 std::unique_ptr<dem::World> build_viscometer_world(const io::CoupledScene& scene,
                                                    ViscometerGeometry& geometry);
-
-// The parallel-bond law of the scene at flocculated fraction x_f (Eqs 16–17 for the
-// stiffnesses, Table 4 strengths and radius coefficient from [bonds]).
-dem::BondLaw bond_law_for(const io::CoupledScene& scene, double x_f);
-// The kinetics' options of the scene (the shear reading: re-flocculation on for "refloc").
-kinetics::PopulationOptions population_options_for(const io::CoupledScene& scene);
 
 // The sample of a viscometer run, assembled: the world (initialised, settled), the bond network
 // registered as its bonded law, the clump system as an extension, and the coupled sample over

@@ -52,11 +52,66 @@ std::vector<double> checked_rest_list(const std::vector<double>& v, const TableR
   return v;
 }
 
+// [cone], [table], [drops], [spread] of a flow-table scene (defaults: io/scene_coupled.hpp,
+// docs/COUPLING.md §8).
+void read_flow_table(TableReader& root, CoupledScene& s) {
+  const auto len = NumberRange::positive().described_as("a length > 0 (mm)");
+  if (auto t = root.optional_table("cone")) {
+    s.cone.top_diameter_m = mm * t->number_or("top_diameter_mm", s.cone.top_diameter_m / mm, len);
+    s.cone.bottom_diameter_m = mm * t->number_or("bottom_diameter_mm", s.cone.bottom_diameter_m / mm, len);
+    s.cone.height_m = mm * t->number_or("height_mm", s.cone.height_m / mm, len);
+    s.cone.lift_speed_m_per_s = mm * t->number_or(
+        "lift_speed_mm_per_s", s.cone.lift_speed_m_per_s / mm,
+        NumberRange::positive().described_as("a lifting speed > 0 (mm/s)"));
+    s.cone.lift_height_m = mm * t->number_or(
+        "lift_height_mm", 0.0,
+        NumberRange::non_negative().described_as("a lift >= 0 (mm; 0 = until the cone clears the deposit)"));
+    t->finish();
+  }
+  if (s.cone.bottom_diameter_m < s.cone.top_diameter_m)
+    root.fail("cone", "expected a cone wider at the bottom (bottom_diameter_mm >= top_diameter_mm): the "
+                      "deposit leaves through its bottom");
+  if (s.cone.top_diameter_m < 4.0 * s.sample.r_max_m)
+    root.fail("cone", "the cone's top (" + std::to_string(s.cone.top_diameter_m / mm) +
+                          " mm) must be at least two particle diameters wide (" +
+                          std::to_string(4.0 * s.sample.r_max_m / mm) + " mm)");
+  if (auto t = root.optional_table("table")) {
+    s.table.diameter_m = mm * t->number_or("diameter_mm", s.table.diameter_m / mm, len);
+    t->finish();
+  }
+  if (s.table.diameter_m < s.cone.bottom_diameter_m + 4.0 * s.sample.r_max_m)
+    root.fail("table", "the table (" + std::to_string(s.table.diameter_m / mm) +
+                           " mm) must be wider than the cone's bottom (" +
+                           std::to_string(s.cone.bottom_diameter_m / mm) + " mm)");
+  if (auto t = root.optional_table("drops")) {
+    s.drops.count = static_cast<int>(
+        t->integer_or("count", 0, NumberRange::closed(0, 100).described_as("a drop count in [0, 100]")));
+    s.drops.height_m = mm * t->number_or("height_mm", s.drops.height_m / mm, len);
+    s.drops.period_s = t->number_or("period_s", s.drops.period_s,
+                                    NumberRange::positive().described_as("a time between drops > 0 (s)"));
+    t->finish();
+  }
+  if (auto t = root.optional_table("spread")) {
+    s.spread.kinetic_energy_ratio = t->number_or(
+        "kinetic_energy_ratio", s.spread.kinetic_energy_ratio,
+        NumberRange{0.0, false, 1.0, false, "a ratio in (0, 1)"});
+    const auto time = NumberRange::positive().described_as("a DEM time > 0 (s)");
+    s.spread.min_s = t->number_or("min_s", s.spread.min_s, time);
+    s.spread.max_s = t->number_or("max_s", s.spread.max_s, time);
+    if (s.spread.max_s < s.spread.min_s) t->fail("max_s", "expected max_s >= min_s");
+    s.spread.stray_gap_factor = t->number_or(
+        "stray_gap_factor", s.spread.stray_gap_factor,
+        NumberRange{0.0, false, 10.0, true, "a gap in (0, 10] mean particle diameters"});
+    t->finish();
+  }
+}
+
 }  // namespace
 
 const char* to_string(CoupledTest t) {
   switch (t) {
     case CoupledTest::viscometer: return "viscometer";
+    case CoupledTest::flow_table: return "flow-table";
   }
   return "?";
 }
@@ -69,8 +124,18 @@ CoupledScene parse_coupled_scene(const std::string& text, const std::string& sou
   s.source_name = doc.source_name();
   s.text = doc.text();
   TableReader root = doc.root();
-  const std::string test = root.string("test", {"viscometer"});
-  s.test = CoupledTest::viscometer;
+  const std::string test = root.string("test", {"viscometer", "flow-table"});
+  s.test = test == "flow-table" ? CoupledTest::flow_table : CoupledTest::viscometer;
+  const bool flow = s.test == CoupledTest::flow_table;
+  // the other test's tables would silently mean nothing: refused
+  for (const char* k : {"beaker", "rotor", "protocol"})
+    if (flow && root.contains(k))
+      root.fail(k, std::string("[") + k + "] belongs to a viscometer scene; expected no [" + k +
+                       "] in a flow-table scene (its tables: [cone], [table], [drops], [spread])");
+  for (const char* k : {"cone", "table", "drops", "spread"})
+    if (!flow && root.contains(k))
+      root.fail(k, std::string("[") + k + "] belongs to a flow-table scene; expected no [" + k +
+                       "] in a viscometer scene (or test = \"flow-table\")");
   s.name = root.string_or("name", std::filesystem::path(s.source_name).stem().string());
 
   // kinetics: series and/or [mortar], units (the reader of kinetics scenarios)
@@ -78,7 +143,10 @@ CoupledScene parse_coupled_scene(const std::string& text, const std::string& sou
   s.shear_model = root.string_or("shear_model", "refloc", {"refloc", "eq12"}) == "refloc"
                       ? ShearModel::refloc
                       : ShearModel::eq12;
-  const SeriesDefaults d = series_defaults(s.series.value_or(1));
+  SeriesDefaults d = series_defaults(s.series.value_or(1));
+  if (flow) d.rest_min = {0.0, 10.0};  // Table 1: right after mixing and after 10 min rest
+  const std::int64_t default_particles = flow ? 4378 : 5903;  // §3.2 : §3.3
+  s.sample.particles = static_cast<std::size_t>(default_particles);
   const bool paper = s.series.has_value();
   const auto minutes = NumberRange::non_negative().described_as("a time >= 0 after mixing (min)");
   if (paper)
@@ -98,7 +166,7 @@ CoupledScene parse_coupled_scene(const std::string& text, const std::string& sou
     s.sample.density_kg_per_m3 = d.density;
     if (t) {
       const auto count = NumberRange::closed(1, 2e6).described_as("a particle count in [1, 2000000]");
-      s.sample.particles = static_cast<std::size_t>(t->integer_or("particles", 5903, count));
+      s.sample.particles = static_cast<std::size_t>(t->integer_or("particles", default_particles, count));
       const auto radius = NumberRange::positive().described_as("a radius > 0 (mm)");
       s.sample.r_min_m = mm * t->number_or("r_min_mm", 1.5, radius);
       s.sample.r_max_m = mm * t->number_or("r_max_mm", 3.0, radius);
@@ -137,60 +205,64 @@ CoupledScene parse_coupled_scene(const std::string& text, const std::string& sou
         NumberRange{0.0, false, 1.0, true, "a bond-radius coefficient l in (0, 1]"});
     t->finish();
   }
-  if (auto t = root.optional_table("beaker")) {
-    s.beaker.inner_diameter_m =
-        mm * t->number_or("inner_diameter_mm", 85.0, NumberRange::positive().described_as("a diameter > 0 (mm)"));
-    t->finish();
-  }
-  // a viscometer scene says which rotor it has ([rotor] may be empty: the #3 disc's defaults)
-  if (!root.contains("rotor"))
-    root.fail("rotor", "missing required table [rotor] of a viscometer scene; expected [rotor] "
-                       "(empty for the #3 disc: diameter_mm = 34.9, thickness_mm = 1.6, "
-                       "elements = 32, immersion_mm = 25)");
-  if (auto t = root.optional_table("rotor")) {
-    const auto len = NumberRange::positive().described_as("a length > 0 (mm)");
-    s.rotor.diameter_m = mm * t->number_or("diameter_mm", 34.9, len);
-    s.rotor.thickness_m = mm * t->number_or("thickness_mm", 1.6, len);
-    const std::int64_t e = t->integer_or(
-        "elements", 32, NumberRange::closed(12, 4096).described_as("a multiple of 4 in [12, 4096] (4 per side of the disc)"));
-    if (e % 4 != 0) t->fail("elements", "expected a multiple of 4 (top, bottom and two rim facets per side), got " + std::to_string(e));
-    s.rotor.elements = static_cast<int>(e);
-    s.rotor.immersion_m = mm * t->number_or("immersion_mm", 25.0, len);
-    t->finish();
-  }
-  if (s.rotor.diameter_m >= s.beaker.inner_diameter_m - 4.0 * s.sample.r_max_m)
-    root.fail("rotor", "the rotor (" + std::to_string(s.rotor.diameter_m / mm) +
-                           " mm) must leave a gap of at least two particle diameters to the beaker (" +
-                           std::to_string(s.beaker.inner_diameter_m / mm) + " mm)");
-
-  // [protocol]
-  {
-    s.protocol.steady.min_angle_rad = 5.0 * deg;
-    s.protocol.steady.window_angle_rad = 10.0 * deg;
-    s.protocol.steady.rel_tol = 0.05;
-    s.protocol.steady.max_window_s = 4.0;
-    if (auto t = root.optional_table("protocol")) {
-      if (t->has("rpm")) {
-        s.protocol.up_rpm = t->numbers("rpm", NumberRange::positive().described_as("a rotor speed > 0 (rpm)"));
-        for (std::size_t k = 1; k < s.protocol.up_rpm.size(); ++k)
-          if (!(s.protocol.up_rpm[k] > s.protocol.up_rpm[k - 1]))
-            t->fail("rpm", "expected the up speeds in strictly increasing order (the down curve mirrors them)");
-      }
-      s.protocol.level_duration_s = t->number_or(
-          "level_duration_s", s.protocol.level_duration_s,
-          NumberRange::positive().described_as("a physical time per level > 0 (s)"));
-      if (auto st = t->optional_table("steady")) {
-        const auto angle = NumberRange::non_negative().described_as("an angle >= 0 (degrees)");
-        s.protocol.steady.min_angle_rad = deg * st->number_or("min_angle_deg", 5.0, angle);
-        s.protocol.steady.window_angle_rad =
-            deg * st->number_or("window_angle_deg", 10.0, NumberRange::positive().described_as("an angle > 0 (degrees)"));
-        s.protocol.steady.rel_tol =
-            st->number_or("rel_tol", 0.05, NumberRange{0.0, false, 1.0, false, "a relative tolerance in (0, 1)"});
-        s.protocol.steady.max_window_s = st->number_or(
-            "max_window_s", 4.0, NumberRange::positive().described_as("a DEM time > 0 (s)"));
-        st->finish();
-      }
+  if (flow)
+    read_flow_table(root, s);
+  else {
+    if (auto t = root.optional_table("beaker")) {
+      s.beaker.inner_diameter_m =
+          mm * t->number_or("inner_diameter_mm", 85.0, NumberRange::positive().described_as("a diameter > 0 (mm)"));
       t->finish();
+    }
+    // a viscometer scene says which rotor it has ([rotor] may be empty: the #3 disc's defaults)
+    if (!root.contains("rotor"))
+      root.fail("rotor", "missing required table [rotor] of a viscometer scene; expected [rotor] "
+                         "(empty for the #3 disc: diameter_mm = 34.9, thickness_mm = 1.6, "
+                         "elements = 32, immersion_mm = 25)");
+    if (auto t = root.optional_table("rotor")) {
+      const auto len = NumberRange::positive().described_as("a length > 0 (mm)");
+      s.rotor.diameter_m = mm * t->number_or("diameter_mm", 34.9, len);
+      s.rotor.thickness_m = mm * t->number_or("thickness_mm", 1.6, len);
+      const std::int64_t e = t->integer_or(
+          "elements", 32, NumberRange::closed(12, 4096).described_as("a multiple of 4 in [12, 4096] (4 per side of the disc)"));
+      if (e % 4 != 0) t->fail("elements", "expected a multiple of 4 (top, bottom and two rim facets per side), got " + std::to_string(e));
+      s.rotor.elements = static_cast<int>(e);
+      s.rotor.immersion_m = mm * t->number_or("immersion_mm", 25.0, len);
+      t->finish();
+    }
+    if (s.rotor.diameter_m >= s.beaker.inner_diameter_m - 4.0 * s.sample.r_max_m)
+      root.fail("rotor", "the rotor (" + std::to_string(s.rotor.diameter_m / mm) +
+                             " mm) must leave a gap of at least two particle diameters to the beaker (" +
+                             std::to_string(s.beaker.inner_diameter_m / mm) + " mm)");
+
+    // [protocol]
+    {
+      s.protocol.steady.min_angle_rad = 5.0 * deg;
+      s.protocol.steady.window_angle_rad = 10.0 * deg;
+      s.protocol.steady.rel_tol = 0.05;
+      s.protocol.steady.max_window_s = 4.0;
+      if (auto t = root.optional_table("protocol")) {
+        if (t->has("rpm")) {
+          s.protocol.up_rpm = t->numbers("rpm", NumberRange::positive().described_as("a rotor speed > 0 (rpm)"));
+          for (std::size_t k = 1; k < s.protocol.up_rpm.size(); ++k)
+            if (!(s.protocol.up_rpm[k] > s.protocol.up_rpm[k - 1]))
+              t->fail("rpm", "expected the up speeds in strictly increasing order (the down curve mirrors them)");
+        }
+        s.protocol.level_duration_s = t->number_or(
+            "level_duration_s", s.protocol.level_duration_s,
+            NumberRange::positive().described_as("a physical time per level > 0 (s)"));
+        if (auto st = t->optional_table("steady")) {
+          const auto angle = NumberRange::non_negative().described_as("an angle >= 0 (degrees)");
+          s.protocol.steady.min_angle_rad = deg * st->number_or("min_angle_deg", 5.0, angle);
+          s.protocol.steady.window_angle_rad =
+              deg * st->number_or("window_angle_deg", 10.0, NumberRange::positive().described_as("an angle > 0 (degrees)"));
+          s.protocol.steady.rel_tol =
+              st->number_or("rel_tol", 0.05, NumberRange{0.0, false, 1.0, false, "a relative tolerance in (0, 1)"});
+          s.protocol.steady.max_window_s = st->number_or(
+              "max_window_s", 4.0, NumberRange::positive().described_as("a DEM time > 0 (s)"));
+          st->finish();
+        }
+        t->finish();
+      }
     }
   }
   if (auto t = root.optional_table("coupling")) {
@@ -226,8 +298,17 @@ CoupledScene parse_coupled_scene(const std::string& text, const std::string& sou
     s.output.checkpoint_interval_s = t->number_or(
         "checkpoint_interval_s", s.output.checkpoint_interval_s,
         NumberRange::non_negative().described_as("a wall-clock interval >= 0 (s; 0 = only when stopped)"));
-    s.output.snapshot_every_levels = static_cast<int>(t->integer_or(
-        "snapshot_every_levels", 1, NumberRange::closed(1, 1000).described_as("an integer in [1, 1000]")));
+    if (flow && t->contains("snapshot_every_levels"))
+      t->fail("snapshot_every_levels", "a viscometer key; expected snapshot_every_s (DEM seconds) in a flow-table scene");
+    if (!flow && t->contains("snapshot_every_s"))
+      t->fail("snapshot_every_s", "a flow-table key; expected snapshot_every_levels in a viscometer scene");
+    if (flow)
+      s.output.snapshot_every_s = t->number_or(
+          "snapshot_every_s", s.output.snapshot_every_s,
+          NumberRange::positive().described_as("a DEM time between snapshots > 0 (s)"));
+    else
+      s.output.snapshot_every_levels = static_cast<int>(t->integer_or(
+          "snapshot_every_levels", 1, NumberRange::closed(1, 1000).described_as("an integer in [1, 1000]")));
     t->finish();
   }
   if (const std::string why = rest_times_problem(s); !why.empty()) root.fail("rest_min", why);
@@ -241,6 +322,7 @@ CoupledScene read_coupled_scene(const std::filesystem::path& path) {
 }
 
 std::string rest_times_problem(const CoupledScene& s) {
+  if (s.test == CoupledTest::flow_table) return "";  // a fresh cone for each test time
   // one sample, one history: a test must end before the next begins
   const std::size_t levels = 2 * s.protocol.up_rpm.size() - 1;
   const double test_min = static_cast<double>(levels) * s.protocol.level_duration_s / 60.0;

@@ -2,7 +2,7 @@
 // The scene of a coupled run (`thixodem run SCENE.toml`; format reference docs/COUPLING.md
 // "Scene format"): one lab test of the paper on one sample, kinetics and DEM together.
 //
-//   top level      test = "viscometer", name, series (1|2|3, Tables 2–4) and/or [mortar],
+//   top level      test = "viscometer" | "flow-table", name, series (1|2|3, Tables 2–4) and/or [mortar],
 //                  units = "si" | "paper-table", shear_model = "refloc" | "eq12",
 //                  rest_min = [..] (test times after mixing), seed, threads, thread_balance
 //   [mortar]       kinetic overrides, the keys of a kinetics scenario's [mortar] (docs/SCENARIO.md)
@@ -21,6 +21,13 @@
 //   [dem]          dt_safety, density_scale (inertia scaling, weights kept), skin_mm
 //   [settle]       max_s, min_s, kinetic_energy_ratio, cache ("on" | "off"), cache_dir
 //   [output]       snapshot_every_levels, checkpoint_interval_s (wall-clock seconds)
+//   flow table (test = "flow-table"; instead of [beaker], [rotor], [protocol]):
+//   [cone]         top_diameter_mm, bottom_diameter_mm, height_mm, lift_speed_mm_per_s,
+//                  lift_height_mm
+//   [table]        diameter_mm (the table's extent: the DEM's grid box)
+//   [drops]        count, height_mm, period_s (off by default: the paper mentions none)
+//   [spread]       kinetic_energy_ratio, min_s, max_s, stray_gap_factor
+//   [output]       snapshot_every_s (DEM seconds), checkpoint_interval_s
 //
 // Every value has a default that is documented with its source (a table of the paper, or
 // "assumed: why") in docs/COUPLING.md; the bundled scenes under scenes/paper/ spell them out.
@@ -37,7 +44,7 @@
 
 namespace thixodem::io {
 
-enum class CoupledTest { viscometer };
+enum class CoupledTest { viscometer, flow_table };
 const char* to_string(CoupledTest t);
 
 // Which reading of the shear term the kinetics use (docs/KINETICS.md): the population ODE in
@@ -68,6 +75,35 @@ struct RotorSpec {
   double thickness_m = 0.0016;  // (assumed)
   int elements = 32;            // §3.3: the rotor as 32 wall elements
   double immersion_m = 0.025;   // disc mid-plane below the bed surface (assumed)
+};
+
+// The flow table (paper §3.1: the cone 40 / 90 mm inner diameter at top / bottom, 75 mm high).
+struct ConeSpec {
+  double top_diameter_m = 0.040;     // §3.1
+  double bottom_diameter_m = 0.090;  // §3.1
+  double height_m = 0.075;           // §3.1
+  double lift_speed_m_per_s = 0.05;  // assumed: the paper gives none (a lift of 1.5 s)
+  double lift_height_m = 0.0;        // 0: the cone and its filling collar clear the deposit
+};
+
+struct FlowTableSpec {
+  double diameter_m = 0.40;  // assumed: the paper gives none; larger than its 265 mm spread
+};
+
+// Table drops (EN 1015-3: 15 drops of 10 mm in about 15 s; ASTM C1437: 25 of 12.7 mm in 15 s).
+// The paper mentions none: off by default.
+struct DropSpec {
+  int count = 0;
+  double height_m = 0.010;
+  double period_s = 1.0;
+};
+
+// When the spread has come to rest and how it is measured (driver/flowtable_analysis.hpp).
+struct SpreadSpec {
+  double kinetic_energy_ratio = 1e-4;  // at rest: E_kin < ratio × Σ m g r̄ (as the settling)
+  double min_s = 0.2;                  // DEM time after the lift (and drops) before the test may end
+  double max_s = 4.0;                  // safeguard: DEM time after the lift; then came_to_rest = false
+  double stray_gap_factor = 1.0;       // strays: not linked to the deposit by gaps ≤ factor × mean diameter
 };
 
 struct SteadySpec {
@@ -105,6 +141,7 @@ struct SettleSpec {
 struct CoupledOutputSpec {
   double checkpoint_interval_s = 60.0;  // wall-clock seconds between checkpoints (0: only at stops)
   int snapshot_every_levels = 1;        // a particle snapshot after every this many levels
+  double snapshot_every_s = 0.25;       // flow table: a snapshot every this much DEM time
 };
 
 struct CoupledScene {
@@ -123,9 +160,13 @@ struct CoupledScene {
   SampleSpec sample;
   dem::ContactParams particle_contact, wall_contact;
   BondSpec bonds;
-  BeakerSpec beaker;
+  BeakerSpec beaker;        // viscometer
   RotorSpec rotor;
   ProtocolSpec protocol;
+  ConeSpec cone;            // flow table
+  FlowTableSpec table;
+  DropSpec drops;
+  SpreadSpec spread;
   CouplingSpec coupling;
   DemSpec dem;
   SettleSpec settle;
@@ -135,8 +176,9 @@ struct CoupledScene {
 CoupledScene read_coupled_scene(const std::filesystem::path& path);
 CoupledScene parse_coupled_scene(const std::string& text, const std::string& source_name);
 
-// Why the test times do not fit the protocol ("" when they do): a test must end before the
-// next one starts (one sample, one history).
+// Why the test times do not fit the protocol ("" when they do): a viscometer test must end
+// before the next one starts (one sample, one history); the flow table fills a fresh cone for
+// each test time, so any increasing times fit.
 std::string rest_times_problem(const CoupledScene& scene);
 
 // "--rest-min 0,10": strictly increasing times ≥ 0 in minutes; InputError naming the option.
