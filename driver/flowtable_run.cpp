@@ -66,7 +66,7 @@ const char* to_string(FlowPhase p) {
 
 std::vector<std::string> flowtable_row_columns() {
   return {"phase", "test", "rest_min", "t_s", "t_dem_s", "t_since_lift_s", "dem_window_s",
-          "physical_s", "spread_diameter_mm", "diameter_x_mm", "diameter_y_mm", "deposit_particles",
+          "physical_s", "spread_diameter_mm", "diameter_x_mm", "diameter_y_mm", "centre_x_mm", "centre_y_mm", "deposit_particles",
           "strays", "deposit_height_mm", "kinetic_energy_J", "at_rest_threshold_J", "cone_lift_mm",
           "table_z_mm", "shear_rate_dem_per_s", "shear_rate_p90_per_s", "shear_rate_kinetics_per_s",
           "x_h", "x_d", "x_f", "kinetics_negative_clamps", "target_clumped", "target_flocculated",
@@ -80,7 +80,8 @@ std::vector<double> flowtable_row_values(const FlowTableRow& r) {
   auto d = [](auto x) { return static_cast<double>(x); };
   return {d(static_cast<int>(r.phase)), d(r.test), r.rest_min, m.t_s, m.t_dem_s, r.t_since_lift_s,
           m.dem_window_s, m.physical_s, r.spread.diameter_m * 1e3, r.spread.diameters_m[0] * 1e3,
-          r.spread.diameters_m[1] * 1e3, d(r.spread.deposit_particles), d(r.spread.strays),
+          r.spread.diameters_m[1] * 1e3, r.spread.centre_m[0] * 1e3, r.spread.centre_m[1] * 1e3,
+          d(r.spread.deposit_particles), d(r.spread.strays),
           r.spread.height_m * 1e3, r.kinetic_energy_J, r.at_rest_threshold_J, r.cone_lift_m * 1e3,
           r.table_z_m * 1e3, m.shear_rate_dem_per_s, m.shear_rate_p90_per_s,
           m.shear_rate_kinetics_per_s, m.x_h, m.x_d, m.x_f, d(m.kinetics_negative_clamps),
@@ -94,6 +95,7 @@ nlohmann::json to_json(const FlowTableOutcome& o) {
   return {{"rest_min", o.rest_min},
           {"spread_diameter_mm", o.spread_diameter_mm},
           {"diameters_mm", {o.diameters_mm[0], o.diameters_mm[1]}},
+          {"centre_mm", {o.centre_mm[0], o.centre_mm[1]}},
           {"deposit_particles", o.deposit_particles},
           {"strays", o.strays},
           {"deposit_height_mm", o.deposit_height_mm},
@@ -116,6 +118,7 @@ FlowTableOutcome outcome_from_json(const nlohmann::json& j) {
   o.rest_min = j.at("rest_min");
   o.spread_diameter_mm = j.at("spread_diameter_mm");
   o.diameters_mm = {j.at("diameters_mm").at(0).get<double>(), j.at("diameters_mm").at(1).get<double>()};
+  o.centre_mm = {j.at("centre_mm").at(0).get<double>(), j.at("centre_mm").at(1).get<double>()};
   o.deposit_particles = j.at("deposit_particles");
   o.strays = j.at("strays");
   o.deposit_height_mm = j.at("deposit_height_mm");
@@ -298,6 +301,7 @@ FlowTableOutcome FlowTableTest::outcome() const {
   o.rest_min = rest_min_;
   o.spread_diameter_mm = r.spread.diameter_m * 1e3;
   o.diameters_mm = {r.spread.diameters_m[0] * 1e3, r.spread.diameters_m[1] * 1e3};
+  o.centre_mm = {r.spread.centre_m[0] * 1e3, r.spread.centre_m[1] * 1e3};
   o.deposit_particles = r.spread.deposit_particles;
   o.strays = r.spread.strays;
   o.deposit_height_mm = r.spread.height_m * 1e3;
@@ -415,6 +419,7 @@ FlowTableRow row_from_json(const nlohmann::json& j) {
   r.t_since_lift_s = j.at("t_since_lift_s");
   r.spread.diameter_m = j.at("spread_diameter_mm").get<double>() * 1e-3;
   r.spread.diameters_m = {j.at("diameter_x_mm").get<double>() * 1e-3, j.at("diameter_y_mm").get<double>() * 1e-3};
+  r.spread.centre_m = {j.at("centre_x_mm").get<double>() * 1e-3, j.at("centre_y_mm").get<double>() * 1e-3};
   r.spread.deposit_particles = static_cast<std::size_t>(j.at("deposit_particles").get<double>());
   r.spread.strays = static_cast<std::size_t>(j.at("strays").get<double>());
   r.spread.height_m = j.at("deposit_height_mm").get<double>() * 1e-3;

@@ -63,6 +63,7 @@ struct FlowTableOutcome {
   double rest_min = 0.0;
   double spread_diameter_mm = 0.0;            // mean of the two diameters
   std::array<double, 2> diameters_mm{};       // along x, along y
+  std::array<double, 2> centre_mm{};          // the middle of the two extents (x, y)
   std::size_t deposit_particles = 0, strays = 0;
   double deposit_height_mm = 0.0;
   double wall_s = 0.0;                        // wall-clock time of this test (its rest, lift, drops, spread)

@@ -58,9 +58,7 @@ def main() -> int:
                              edgecolors="black", linewidths=0.2)
         ax.add_collection(pc)
         dx, dy = t["diameters_mm"]
-        # the deposit's centre: the middle of its extents is not stored; the mean of the deposit
-        # particles is close enough to centre the circles for the eye
-        cx, cy = 1e3 * x[:, 0].mean(), 1e3 * x[:, 1].mean()
+        cx, cy = t["centre_mm"]  # the middle of the deposit's two extents
         ax.add_patch(Circle((cx, cy), 0.5 * t["spread_diameter_mm"], fill=False, color="black", lw=1.2,
                             label=f"simulated {t['spread_diameter_mm']:.0f} mm"))
         ax.add_patch(Rectangle((cx - 0.5 * dx, cy - 0.5 * dy), dx, dy, fill=False, ls="--", lw=0.8,

@@ -277,3 +277,28 @@ TEST_CASE("thixodem run: a flow-table scene writes summary.json (one entry per t
   CHECK(bad.err.find("bad.toml:3: key 'beaker'") != std::string::npos);
   CHECK_FALSE(fs::exists(d / "bad_out"));
 }
+
+TEST_CASE("flow-table drops: the table rises by the drop height and falls back in the free-fall time, once per period") {
+  io::CoupledScene s = tiny_scene(0.0);
+  s.drops.count = 3;
+  s.drops.height_m = 0.010;
+  s.drops.period_s = 1.0;
+  s.settle.max_s = s.settle.min_s;  // the sample's settling does not matter here
+  auto a = driver::assemble_flowtable(s, [](dem::World&) { return driver::SettleResult{}; },
+                                      driver::coupled_sample_options_for(s));
+  driver::FlowTableTest t(s, *a->coupling.sample, a->walls, 0, 0.0);
+  t.next();  // the rest: resolves the lift
+  const double lift = t.lift_duration_s();
+  REQUIRE(lift > 0.0);
+  CHECK(t.cone_lift_at(0.5 * lift) == Approx(0.5 * t.progress().lift_height_m));
+  CHECK(t.cone_lift_at(2.0 * lift) == Approx(t.progress().lift_height_m));
+  // the fall of 10 mm under the world's gravity: sqrt(2 h / g) = 0.04515 s at g = 9.81 m/s²
+  const double fall = std::sqrt(2.0 * 0.010 / 9.81), rise = 1.0 - fall;
+  CHECK(t.table_z_at(0.5 * lift) == 0.0);               // no drop during the lift
+  CHECK(t.table_z_at(lift + 0.5 * rise) == Approx(0.005));
+  CHECK(t.table_z_at(lift + rise) == Approx(0.010));    // the top
+  CHECK(t.table_z_at(lift + rise + 0.5 * fall) == Approx(0.005));
+  CHECK(t.table_z_at(lift + 1.0 + 0.25 * rise) == Approx(0.0025));  // the second drop
+  CHECK(t.table_z_at(lift + 3.0 + 0.5) == 0.0);         // after the last
+  CHECK(t.drops_end_s() == Approx(lift + 3.0));
+}
