@@ -178,7 +178,7 @@ TEST_CASE("spread: an ellipse gives its two axes and the spread is their mean") 
   CHECK(none.deposit_particles == 0);
 }
 
-TEST_CASE("flow-table run: a fresh sample spreads beyond the cone, a rested one starts flocculated and clumped") {
+TEST_CASE("flow-table run: the column collapses as the cone rises, a rested sample starts flocculated and clumped") {
   driver::FlowTableRunOptions o;  // no directory: no files
   const std::vector<driver::FlowTableOutcome> fresh = driver::run_flow_table(tiny_scene(0.0), o);
   const std::vector<driver::FlowTableOutcome> rested = driver::run_flow_table(tiny_scene(10.0), o);
@@ -187,18 +187,18 @@ TEST_CASE("flow-table run: a fresh sample spreads beyond the cone, a rested one 
   const driver::FlowTableOutcome& f = fresh.front();
   const driver::FlowTableOutcome& r = rested.front();
   INFO("fresh " << f.spread_diameter_mm << " mm, rested " << r.spread_diameter_mm << " mm");
-  // The column collapses once the cone has risen: the deposit ends lower than the cone (38 mm).
-  // Whether its extent exceeds the cone's 45 mm bottom depends on how the small deposit breaks
+  // The column collapses once the cone has risen. Whether its extent exceeds the cone's 45 mm bottom depends on how the small deposit breaks
   // up (its cohesionless spheres roll apart into strays: docs/COUPLING.md §8.5), so the
   // extent is not asserted here; bench/RESULTS.md reports it.
-  for (const driver::FlowTableOutcome* o : {&f, &r}) {
-    CHECK(o->deposit_height_mm < 38.0);
-    CHECK(o->spread_diameter_mm > 0.0);
-    CHECK(o->spread_diameter_mm == Approx(0.5 * (o->diameters_mm[0] + o->diameters_mm[1])));
-    CHECK(o->deposit_particles + o->strays == 150);
-    CHECK(o->dem_steps > 0);
-    CHECK(o->lift_height_mm > 38.0);                        // the rim clears the settled column
-    CHECK(o->dem_time_s >= o->lift_height_mm * 1e-3 / 0.2);  // the lift (200 mm/s) is part of it
+  for (const driver::FlowTableOutcome* t : {&f, &r}) {
+    // the rim clears the settled column (its top + a particle diameter of 6 mm), and the
+    // deposit ends lower than the column stood
+    CHECK(t->deposit_height_mm < t->lift_height_mm - 6.0);
+    CHECK(t->spread_diameter_mm > 0.0);
+    CHECK(t->spread_diameter_mm == Approx(0.5 * (t->diameters_mm[0] + t->diameters_mm[1])));
+    CHECK(t->deposit_particles + t->strays == 150);
+    CHECK(t->dem_steps > 0);
+    CHECK(t->dem_time_s >= t->lift_height_mm * 1e-3 / 0.2);  // the lift (200 mm/s) is part of it
   }
   // the state at the lift comes from the kinetics through the coupling layer: nothing bonded
   // right after mixing; after 10 min at rest flocculated (x_f ≈ 0.97 in series 1) and hydrated
