@@ -113,7 +113,8 @@ int run_flow_table_command(const RunArgs& a, const io::CoupledScene& scene, cons
     std::cerr << "thixodem: interrupted (signal " << static_cast<int>(stop_signal)
               << "): the outputs so far and the checkpoint " << r.checkpoint.string()
               << " written; continue with: thixodem run " << scene_file.string() << " --restart "
-              << dir.string() << (a.threads ? " --threads " + std::to_string(*a.threads) : std::string()) << "\n";
+              << dir.string() << (a.threads ? " --threads " + std::to_string(*a.threads) : std::string())
+              << (a.rest_min.empty() ? std::string() : " --rest-min " + a.rest_min) << "\n";
     return 128 + static_cast<int>(stop_signal);
   }
   if (r.faulted) {

@@ -156,10 +156,8 @@ FlowTableTest::FlowTableTest(const io::CoupledScene& scene, CoupledSample& sampl
   const double g_eff = sample_.world().config().gravity.norm();
   if (scene_.drops.count > 0) {
     fall_s_ = std::sqrt(2.0 * scene_.drops.height_m / g_eff);
-    if (fall_s_ >= 0.5 * scene_.drops.period_s)
-      throw io::InputError(scene_.source_name, std::nullopt, "drops.period_s",
-                           "expected a period of at least twice the fall from drops.height_mm (" +
-                               g(2.0 * fall_s_) + " s at the scene's gravity)");
+    if (fall_s_ >= scene_.drops.period_s)  // the scene reader asks for twice the fall
+      throw std::invalid_argument("FlowTableTest: a drop period shorter than its fall");
     rise_s_ = scene_.drops.period_s - fall_s_;
   }
   p_.start_step = sample_.world().step_count();

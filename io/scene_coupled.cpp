@@ -311,6 +311,19 @@ CoupledScene parse_coupled_scene(const std::string& text, const std::string& sou
           "snapshot_every_levels", 1, NumberRange::closed(1, 1000).described_as("an integer in [1, 1000]")));
     t->finish();
   }
+  if (flow && s.drops.count > 0) {
+    // a drop falls freely under the run's gravity (g / density_scale): the period must hold
+    // the fall and a rise at least as long (driver/flowtable_run.hpp)
+    const double fall_s = std::sqrt(2.0 * s.drops.height_m * s.dem.density_scale / 9.81);
+    if (s.drops.period_s < 2.0 * fall_s) {
+      char b[200];
+      std::snprintf(b, sizeof b,
+                    "expected a period of at least twice the free fall from drops.height_mm (%g s at "
+                    "the scene's gravity), got %g s",
+                    2.0 * fall_s, s.drops.period_s);
+      root.table("drops").fail("period_s", b);
+    }
+  }
   if (const std::string why = rest_times_problem(s); !why.empty()) root.fail("rest_min", why);
   root.finish();
   return s;

@@ -108,6 +108,8 @@ TEST_CASE("flow-table scene: bad values and the other test's keys are errors nam
         "cone.lift_speed_mm_per_s", "a lifting speed > 0 (mm/s)");
   check(error_for("test = \"flow-table\"\nseries = 1\n[drops]\ncount = -1\n"), 4, "drops.count",
         "a drop count in [0, 100]");
+  check(error_for("test = \"flow-table\"\nseries = 1\n[drops]\ncount = 3\nperiod_s = 0.05\n"), 5,
+        "drops.period_s", "twice the free fall");
   check(error_for("test = \"flow-table\"\nseries = 1\n[table]\ndiameter_mm = 80\n"), 3, "table",
         "wider than the cone's bottom");
   check(error_for("test = \"flow-table\"\nseries = 1\n[spread]\nmin_s = 2\nmax_s = 1\n"), 5, "spread.max_s",
@@ -308,4 +310,26 @@ TEST_CASE("flow-table drops: the table rises by the drop height and falls back i
   CHECK(t.table_z_at(lift + 1.0 + 0.25 * rise) == Approx(0.0025));  // the second drop
   CHECK(t.table_z_at(lift + 3.0 + 0.5) == 0.0);         // after the last
   CHECK(t.drops_end_s() == Approx(lift + 3.0));
+}
+
+TEST_CASE("flow-table scenes: the bundled paper scenes read with the paper's values of their series") {
+  const double density[3] = {2897.0, 2628.0, 2743.0};  // §3.2
+  const double k_n[3] = {1200.0, 50.0, 35.0};           // Table 3
+  for (int n = 1; n <= 3; ++n) {
+    const io::CoupledScene s = io::read_coupled_scene(std::string(THIXODEM_SOURCE_DIR) +
+                                                      "/scenes/paper/flowtable-series" + std::to_string(n) + ".toml");
+    INFO("series " << n);
+    CHECK(s.test == io::CoupledTest::flow_table);
+    CHECK(*s.series == n);
+    CHECK(s.sample.particles == 4378);
+    CHECK(s.sample.density_kg_per_m3 == density[n - 1]);
+    CHECK(s.particle_contact.k_n == k_n[n - 1]);
+    CHECK(s.rest_min == std::vector<double>{0.0, 10.0});
+    CHECK(s.cone.bottom_diameter_m == Approx(0.090));
+    CHECK(s.drops.count == 0);
+    CHECK(s.dem.density_scale == 1.0);
+    CHECK(driver::table1_diameter_mm(s.series, 0.0).has_value());
+  }
+  CHECK(*driver::table1_diameter_mm(2, 10.0) == 182.0);  // Table 1
+  CHECK_FALSE(driver::table1_diameter_mm(2, 5.0).has_value());
 }
