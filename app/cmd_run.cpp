@@ -134,6 +134,7 @@ int run_flow_table_command(const RunArgs& a, const io::CoupledScene& scene, cons
       std::cout << b;
     }
   }
+  std::cout << std::flush;  // the table before the plotting script's line
   plot_topview(r.summary, a.quiet);
   if (!a.quiet)
     std::cout << "wrote " << r.summary.string() << ", " << (dir / "topview.png").string() << " and per test "

@@ -7,8 +7,8 @@ Reads the run's summary.json (`thixodem run` of a flow-table scene, docs/COUPLIN
 for every test time, the last snapshot of DIR/rest-<t>min/dem.h5 (positions, radii, classes):
 one panel per test time, the particles seen from above as discs coloured by class (dispersed,
 flocculated, clumped), the measured extents along x and y as a dashed box, the measured spread
-as a solid circle and the experiment's Table 1 diameter as a dotted circle, both centred on the
-deposit. Debian's matplotlib and h5py (python3-matplotlib, python3-h5py) are needed: they are not
+as a solid circle centred on the deposit, and the experiment's Table 1 diameter as a dotted
+circle about the cone's axis. Debian's matplotlib and h5py (python3-matplotlib, python3-h5py) are needed: they are not
 the `python3` on PATH here.
 """
 import argparse
@@ -64,7 +64,7 @@ def main() -> int:
         ax.add_patch(Rectangle((cx - 0.5 * dx, cy - 0.5 * dy), dx, dy, fill=False, ls="--", lw=0.8,
                                color="grey", label=f"extents {dx:.0f} x {dy:.0f} mm"))
         if t.get("table1_diameter_mm"):
-            ax.add_patch(Circle((cx, cy), 0.5 * t["table1_diameter_mm"], fill=False, ls=":", lw=1.5,
+            ax.add_patch(Circle((0.0, 0.0), 0.5 * t["table1_diameter_mm"], fill=False, ls=":", lw=1.5,
                                 color="green", label=f"Table 1 {t['table1_diameter_mm']:.0f} mm"))
         for k, name in CLASS_NAMES.items():
             ax.plot([], [], "o", color=CLASS_COLOURS[k], label=f"{name} ({int((cls == k).sum())})")
