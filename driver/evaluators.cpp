@@ -1,5 +1,4 @@
-// The built-in evaluators of driver/evaluation.hpp. Adding one is one add() call here (the
-// flow-table evaluator will read a coupled scene and give its spread diameters).
+// The built-in evaluators of driver/evaluation.hpp. Adding one is one add() call here.
 //
 // kinetics: the population run of `thixodem kinetics` (io/scenario_kinetics.hpp,
 //   kinetics/population_ode.hpp) over the scenario's schedule; the observables are the state at
@@ -11,12 +10,18 @@
 //   outputs; the observables are the world's energies at the end (kinetic_J: translational +
 //   rotational, gravitational_J, elastic_J) and its end time (t_end_s). Seconds per run for
 //   the bundled scenes: a real DEM load for ensembles (bench/ensemble).
+// flow_table: the flow-table test of `thixodem run` (driver/flowtable_run.hpp) at the scene's
+//   one test time, without outputs; the observables are the spread (spread_diameter_mm, the
+//   two diameters diameter_x_mm and diameter_y_mm) and whether the deposit came to rest
+//   (came_to_rest: 1 or 0). Seconds per run for the small scenes, minutes for the paper's.
 #include <algorithm>
 #include <optional>
 
 #include "driver/evaluation.hpp"
+#include "driver/flowtable_run.hpp"
 #include "io/input_error.hpp"
 #include "io/scenario_kinetics.hpp"
+#include "io/scene_coupled.hpp"
 #include "io/scene_dem.hpp"
 #include "kinetics/bond_stiffness.hpp"
 #include "kinetics/population_ode.hpp"
@@ -72,11 +77,49 @@ Evaluator dem_evaluator() {
   return e;
 }
 
+// A flow-table scene; one test time per run (checked when it runs: a calibration's base scene may
+// list several, its conditions say which, e.g. `set = { rest_min = [10] }`), so every run is one
+// job for the pool and one entry of the cache.
+io::CoupledScene read_flow_table_scene(const EvaluationInput& in, bool one_test_time) {
+  io::CoupledScene scene = io::parse_coupled_scene(in.scene_text, in.source_name);
+  if (scene.test != io::CoupledTest::flow_table)
+    throw io::InputError(in.source_name, std::nullopt, "test",
+                         std::string("the flow_table evaluator runs flow-table scenes (test = \"flow-table\"), got \"") +
+                             io::to_string(scene.test) + "\"");
+  if (one_test_time && scene.rest_min.size() != 1)
+    throw io::InputError(in.source_name, std::nullopt, "rest_min",
+                         "the flow_table evaluator runs one test time per run, got " +
+                             std::to_string(scene.rest_min.size()) +
+                             ": give each rest time its own [[condition]] (set = { rest_min = [t] })");
+  return scene;
+}
+
+Evaluator flow_table_evaluator() {
+  Evaluator e;
+  e.name = "flow_table";
+  e.description = "the flow-table test of `thixodem run` at the scene's one test time; the spread";
+  e.observables = {"spread_diameter_mm", "diameter_x_mm", "diameter_y_mm", "came_to_rest"};
+  e.check = [](const EvaluationInput& in) { read_flow_table_scene(in, false); };
+  e.run = [](const EvaluationInput& in) {
+    const io::CoupledScene scene = read_flow_table_scene(in, true);
+    FlowTableRunOptions o;
+    if (in.threads > 0) o.threads = in.threads;
+    const std::vector<FlowTableOutcome> out = run_flow_table(scene, o);
+    const FlowTableOutcome& r = out.at(0);
+    return Observables{{"spread_diameter_mm", r.spread_diameter_mm},
+                       {"diameter_x_mm", r.diameters_mm[0]},
+                       {"diameter_y_mm", r.diameters_mm[1]},
+                       {"came_to_rest", r.came_to_rest ? 1.0 : 0.0}};
+  };
+  return e;
+}
+
 }  // namespace
 
 void add_builtin_evaluators(EvaluatorRegistry& registry) {
   registry.add(kinetics_evaluator());
   registry.add(dem_evaluator());
+  registry.add(flow_table_evaluator());
 }
 
 }  // namespace thixodem::driver

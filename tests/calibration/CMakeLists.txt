@@ -14,6 +14,12 @@ add_test(NAME "calibration: thixodem calibrate gives the same results with 1 ran
                  ${CMAKE_CURRENT_BINARY_DIR}/ranks "$<BOOL:${THIXODEM_WITH_MPI}>")
 set_tests_properties("calibration: thixodem calibrate gives the same results with 1 rank and with mpirun -n 2"
                      PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+add_test(NAME "calibration: the small flow-table calibration writes the same calibrated values with 1 rank and with mpirun -n 2"
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/same_results_1_and_2_ranks.sh $<TARGET_FILE:thixodem>
+                 ${PROJECT_SOURCE_DIR}/scenes/examples/calibrate-small.toml "${THIXODEM_MPIRUN}"
+                 ${CMAKE_CURRENT_BINARY_DIR}/ranks-flowtable "$<BOOL:${THIXODEM_WITH_MPI}>")
+set_tests_properties("calibration: the small flow-table calibration writes the same calibrated values with 1 rank and with mpirun -n 2"
+                     PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
 add_test(NAME "calibration: thixodem calibrate reruns nothing it finished and refuses bad input with exit status 2"
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/calibrate_cli.sh $<TARGET_FILE:thixodem>
                  ${PROJECT_SOURCE_DIR}/scenes/examples/calibrate-kinetics.toml ${CMAKE_CURRENT_BINARY_DIR}/cli)
