@@ -54,9 +54,9 @@ namespace fs = std::filesystem;
 
 struct DemArgs {
   std::string scene;
-  std::string out_dir;
+  std::optional<std::string> out_dir;
   std::optional<int> threads;
-  std::optional<long long> steps;
+  std::optional<double> steps;  // a double: "--steps 1e3" is a whole number too
   std::optional<double> checkpoint_interval_s;
   std::string restart;
   std::string pin_threads = "auto";
@@ -82,8 +82,16 @@ int run_dem_command(const DemArgs& a) {
   if (a.threads && (*a.threads < 0 || *a.threads > 64))
     throw io::InputError("--threads", std::nullopt, "threads", "expected 0 (all cores) to 64");
   if (a.checkpoint_interval_s && !(*a.checkpoint_interval_s >= 0.0 && std::isfinite(*a.checkpoint_interval_s)))
-    throw io::InputError("--checkpoint-interval-s", std::nullopt, "checkpoint-interval-s",
-                         "expected a simulated time >= 0 (s; 0 = only at the end)");
+    throw io::InputError("command line", std::nullopt, "--checkpoint-interval-s",
+                         "expected a finite simulated time >= 0 (s; 0 = only at the end), got " +
+                             g(*a.checkpoint_interval_s));
+  if (a.steps && !(*a.steps >= 1.0 && *a.steps <= io::dem_domain::max_steps && std::floor(*a.steps) == *a.steps))
+    throw io::InputError("command line", std::nullopt, "--steps",
+                         "expected a whole number of time steps in [1, 1e12], got " + g(*a.steps, 17));
+  if (a.out_dir && a.out_dir->empty())
+    throw io::InputError("command line", std::nullopt, "--output-dir",
+                         "expected a directory name, got an empty string; leave -o out to write to "
+                         "out/<scene file stem> (or the checkpoint's directory with --restart)");
   const auto world = io::build_dem_world(scene, a.threads);  // SetupError -> InputError (exit 2)
   const dem::PinningReport pinning =
       dem::pin_openmp_threads(world->threads(), dem::parse_thread_pinning(a.pin_threads));
@@ -111,7 +119,7 @@ int run_dem_command(const DemArgs& a) {
   plan.snapshot_every = io::snapshot_every_steps(scene, ts.dt_s);
   plan.record_every = io::timeseries_every_steps(scene, ts.dt_s);
   plan.resumed = restart.has_value();
-  const fs::path dir = !a.out_dir.empty()  ? fs::path(a.out_dir)
+  const fs::path dir = a.out_dir           ? fs::path(*a.out_dir)
                        : restart           ? fs::path(a.restart).parent_path()
                                            : fs::path("out") / fs::path(a.scene).stem();
   driver::DemCheckpointPlan ckp;
@@ -127,6 +135,8 @@ int run_dem_command(const DemArgs& a) {
   ckp.meta.snapshot_every = plan.snapshot_every;
   ckp.meta.checkpoint_every = ckp.every_steps;
   ckp.meta.end_step = scene_steps;
+  // what the run will write, within the domain before the first step (InputError at the key)
+  io::check_dem_output_domain(scene, ts.dt_s, start + steps, ckp.every_steps);
 
   if (!a.quiet) {
     std::printf("scene %s (%s): %zu particles, %zu wall sets, %d threads\n", scene.name.c_str(),
@@ -209,10 +219,11 @@ int run_dem_command(const DemArgs& a) {
   if (cr.interrupted) {
     std::fprintf(stderr,
                  "thixodem: interrupted (signal %d) at step %llu (t = %s s): the outputs so far and the "
-                 "checkpoint %s written; continue with: thixodem dem %s --restart %s\n",
+                 "checkpoint %s written; continue with: thixodem dem %s --restart %s --threads %d "
+                 "(the same thread count continues bit for bit)\n",
                  static_cast<int>(stop_signal), static_cast<unsigned long long>(world->step_count()),
                  g(world->time_s()).c_str(), ckp.file.string().c_str(), a.scene.c_str(),
-                 ckp.file.string().c_str());
+                 ckp.file.string().c_str(), world->threads());
     return 128 + static_cast<int>(stop_signal);
   }
   if (r.faulted) {
@@ -281,7 +292,7 @@ void add_dem_command(CLI::App& root, int& exit_code) {
   cmd->add_option("--steps", args->steps,
                   "run this many time steps instead of the scene's steps / duration_s (with "
                   "--restart: this many more steps)")
-      ->check(CLI::Range(1LL, 1000000000000LL));
+      ->check(CLI::Number);  // whole and in [1, 1e12]: checked with a message of its own
   cmd->add_option("--checkpoint-interval-s", args->checkpoint_interval_s,
                   "simulated time in s between checkpoints DIR/checkpoint.h5 (overrides the scene's "
                   "[output] checkpoint_interval_s; default every 5 % of the run but at most one a minute of wall time; 0 = only at the end)");

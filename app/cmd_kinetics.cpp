@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "app/commands.hpp"
+#include "io/atomic_file.hpp"
 #include "io/input_error.hpp"
 #include "io/kinetics_output.hpp"
 #include "io/scenario_kinetics.hpp"
@@ -152,6 +153,16 @@ int run_scenario(const RunArgs& args) {
   info.atol = sc.ode.atol;
   info.E_used_J_per_mol = act.E_used_J_per_mol;
   info.assumptions = sc.assumptions;
+  // DIR claimed for this run (a second run writing it is refused); the temporaries a killed run
+  // left there are removed (only a dead run's: the lock proves that no live one writes DIR)
+  std::optional<io::DirectoryLock> lock;
+  try {
+    lock.emplace(dir, ".kinetics.lock");
+  } catch (const io::DirectoryBusy& e) {
+    throw io::InputError(dir.string(), std::nullopt, "output-dir", e.what());
+  }
+  io::remove_stale_temporaries(dir / "kinetics.csv");
+  io::remove_stale_temporaries(dir / "kinetics.h5");
   // what could only fail when the results are written, tried before the integration
   io::trial_kinetics_outputs(dir, sc.schedule, info);
 

@@ -124,8 +124,8 @@ int run_command(const RunArgs& a) {
     std::cerr << "thixodem: interrupted (signal " << static_cast<int>(stop_signal)
               << "): the outputs so far and the checkpoint " << r.checkpoint.string()
               << " written; continue with: thixodem run " << scene_file.string() << " --restart "
-              << o.dir.string()
-              << (a.threads ? " --threads " + std::to_string(*a.threads) : std::string()) << "\n";
+              << o.dir.string() << " --threads " << (r.info.threads > 0 ? r.info.threads : scene.threads)
+              << " (the same thread count continues bit for bit)\n";
     return 128 + static_cast<int>(stop_signal);
   }
   if (r.faulted) {

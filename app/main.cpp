@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <exception>
 #include <iostream>
+#include <string>
 
 #include "app/commands.hpp"
 #include "io/input_error.hpp"
@@ -26,6 +27,24 @@ int main(int argc, char** argv) {
   bench->require_subcommand(1);
   thixodem::app::add_bench_kinetics_command(*bench, exit_code);
   thixodem::app::add_bench_dem_command(*bench, exit_code);
+
+  // A first word that is no command: CLI11 would say only "A subcommand is required".
+  const auto unknown_command = [](const CLI::App& app, int at, int n, char** v) -> bool {
+    if (at >= n) return false;
+    const std::string word = v[at];
+    if (word.empty() || word.front() == '-') return false;
+    std::string names;
+    for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; })) {
+      if (sub->check_name(word)) return false;
+      names += (names.empty() ? "" : ", ") + sub->get_name();
+    }
+    std::cerr << "thixodem: unknown command '" << word << "'" << (at > 1 ? " after '" + std::string(v[1]) + "'" : "")
+              << ": expected one of " << names << " (thixodem --help lists them)\n";
+    return true;
+  };
+  if (unknown_command(root, 1, argc, argv)) return thixodem::io::exit_bad_input;
+  if (argc > 1 && std::string(argv[1]) == "bench" && unknown_command(*bench, 2, argc, argv))
+    return thixodem::io::exit_bad_input;
 
   try {
     root.parse(argc, argv);

@@ -16,6 +16,7 @@
 #include "io/dem_output.hpp"
 #include "io/hdf5_writer.hpp"
 #include "io/input_error.hpp"
+#include "io/scene_coupled_domain.hpp"
 
 namespace thixodem::driver {
 namespace fs = std::filesystem;
@@ -191,6 +192,7 @@ CoupledRunResult run_viscometer(const io::CoupledScene& scene, const CoupledRunO
   };
   CoupledRunResult result;
   result.checkpoint = opt.dir / "checkpoint.h5";
+  io::check_coupled_domain(scene);  // limits no key's own range expresses (InputError)
 
   // a restart: its checkpoint must be readable and of this scene before anything is written
   std::optional<io::DemCheckpoint> ck;
@@ -216,6 +218,7 @@ CoupledRunResult run_viscometer(const io::CoupledScene& scene, const CoupledRunO
   so.strain.neighbour_factor = scene.coupling.strain_neighbour_factor;
   CachedSettle cached;
   auto settle_or_restore = [&](dem::World& w) -> SettleResult {
+    io::check_coupled_steps(scene, w.dt_s());  // step counts, now that dt is known
     if (ck) {
       if (const std::string why = dem::checkpoint_mismatch(w, ck->world); !why.empty())
         throw io::InputError(ck_file.string(), std::nullopt, "checkpoint",
@@ -239,6 +242,7 @@ CoupledRunResult run_viscometer(const io::CoupledScene& scene, const CoupledRunO
   info.particles = world.particles().size();
   info.geometry = a->geometry;
   info.threads = world.threads();
+  result.info.threads = info.threads;  // for the restart hint of an interrupted run
   if (ck) {
     if (ck->extensions.bonds) a->bonds->restore(world, *ck->extensions.bonds);
     if (ck->extensions.clumps) a->clumps->restore(world, *ck->extensions.clumps);
@@ -269,6 +273,7 @@ CoupledRunResult run_viscometer(const io::CoupledScene& scene, const CoupledRunO
   } catch (const io::DirectoryBusy& e) {
     throw io::InputError(opt.dir.string(), std::nullopt, "output-dir", e.what());
   }
+  io::remove_stale_temporaries(opt.dir / "summary.json");  // a killed run's (DIR is locked now)
   io::BondsClumpsSnapshotHook hook(a->bonds.get(), a->clumps.get());
   out->add_hook(&hook);
   DemSchedule schedule;

@@ -12,6 +12,7 @@ add_library(thixodem_io
   dem_output.cpp           # DIR/dem.h5 (index) + dem_parts/ + dem.xdmf + dem_timeseries.csv, appended by parts
   bonds_clumps_h5.cpp      # bonds, break log and clumps in snapshots; their checkpoint
   scene_coupled.cpp        # the scene of a coupled run (docs/SCENARIO.md)
+  scene_coupled_domain.cpp # its numerical domain: limits checked before the run starts
   dem_checkpoint.cpp       # DIR/checkpoint.h5: the state to continue + where the outputs stood
 )
 target_include_directories(thixodem_io PUBLIC ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/generated)

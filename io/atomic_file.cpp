@@ -24,6 +24,11 @@ void write_atomically(const fs::path& target, const std::function<void(const fs:
   try {
     write(tmp);
     fs::rename(tmp, target);
+  } catch (const WriteError& e) {  // named by the file a user knows, not its temporary
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    if (e.file == tmp) throw WriteError(target, e.action, e.code);
+    throw;
   } catch (...) {
     std::error_code ec;
     fs::remove(tmp, ec);  // best effort: never leave the temporary behind
@@ -32,13 +37,76 @@ void write_atomically(const fs::path& target, const std::function<void(const fs:
 }
 
 void write_text_atomically(const fs::path& target, const std::string& text) {
-  write_atomically(target, [&](const fs::path& tmp) {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw std::runtime_error("cannot open " + tmp.string() + " for writing");
-    out << text;
-    out.close();
-    if (!out) throw std::runtime_error("write failed: " + tmp.string());
-  });
+  write_atomically(target, [&](const fs::path& tmp) { write_file_checked(tmp, text.data(), text.size()); });
+}
+
+namespace {
+std::string errno_name(int code) {
+  switch (code) {
+    case ENOSPC: return "ENOSPC";
+    case EDQUOT: return "EDQUOT";
+    case EFBIG: return "EFBIG";
+    case EIO: return "EIO";
+    case EROFS: return "EROFS";
+    case EACCES: return "EACCES";
+    default: return "errno " + std::to_string(code);
+  }
+}
+
+// write(2) until every byte is out; false with errno set on an error (EINTR retried).
+bool write_all(int fd, const char* bytes, std::size_t size) {
+  while (size > 0) {
+    const ssize_t n = ::write(fd, bytes, size);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      return false;
+    }
+    if (n == 0) {  // no progress: treat as a full device
+      errno = ENOSPC;
+      return false;
+    }
+    bytes += n;
+    size -= static_cast<std::size_t>(n);
+  }
+  return true;
+}
+}  // namespace
+
+WriteError::WriteError(const fs::path& f, const std::string& a, int c)
+    : std::runtime_error("cannot " + a + " " + f.string() + ": " + std::strerror(c) + " (" +
+                         errno_name(c) + ")" +
+                         (c == ENOSPC || c == EDQUOT || c == EFBIG
+                              ? "; free space on that file system (or choose another output directory "
+                                "with -o) and run again"
+                              : "")),
+      code(c),
+      file(f),
+      action(a) {}
+
+void write_file_checked(const fs::path& path, const char* bytes, std::size_t size) {
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) throw WriteError(path, "create", errno);
+  if (!write_all(fd, bytes, size)) {
+    const int err = errno;
+    ::close(fd);
+    throw WriteError(path, "write", err);
+  }
+  if (::close(fd) != 0) throw WriteError(path, "write", errno);
+}
+
+void append_file_checked(const fs::path& path, const std::string& text) {
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_CLOEXEC, 0644);
+  if (fd < 0) throw WriteError(path, "open for appending", errno);
+  const off_t before = ::lseek(fd, 0, SEEK_END);
+  if (before < 0 || !write_all(fd, text.data(), text.size())) {
+    const int err = errno;
+    if (before >= 0 && ::ftruncate(fd, before) != 0) {
+      // the cut failed too: nothing more can be done; the error below names the file
+    }
+    ::close(fd);
+    throw WriteError(path, "append to", err);
+  }
+  if (::close(fd) != 0) throw WriteError(path, "append to", errno);
 }
 
 std::size_t remove_stale_temporaries(const fs::path& target) {

@@ -21,6 +21,25 @@ void write_atomically(const std::filesystem::path& target,
 // Convenience for text outputs (CSV, JSON, XDMF).
 void write_text_atomically(const std::filesystem::path& target, const std::string& text);
 
+// A failed write to an output file (ENOSPC, EFBIG, EIO, ...): the message names the file and the
+// system's reason ("No space left on device"); the commands exit 1 with it. `code` is the errno.
+struct WriteError : std::runtime_error {
+  WriteError(const std::filesystem::path& file, const std::string& action, int code);
+  int code;
+  std::filesystem::path file;  // as named in the message (a result's final name once known)
+  std::string action;
+};
+
+// Every byte of `bytes` written to `path` (created or truncated) with write(2), each call's
+// result checked, then close(2) checked: a short write or an error throws WriteError and
+// removes nothing (the caller writes to a temporary). No buffered stream hides an error here.
+void write_file_checked(const std::filesystem::path& path, const char* bytes, std::size_t size);
+
+// Appends `text` to `path` (created if missing). All or nothing: a failed append is cut back
+// to the file's previous length (ftruncate), so a file under its final name never ends in a
+// half-written row; then WriteError.
+void append_file_checked(const std::filesystem::path& path, const std::string& text);
+
 // The temporary name used for `target` (exposed for tests): "<dir>/.<name>.tmp.<pid>".
 std::filesystem::path temporary_name_for(const std::filesystem::path& target);
 

@@ -407,8 +407,7 @@ BondsClumpsCheckpoint read_bonds_clumps(const H5::Group& parent) {
 
 void save_bonds_clumps_checkpoint(const std::filesystem::path& file, const dem::World& world,
                                   const dem::BondNetwork* net, const dem::ClumpSystem* clumps) {
-  write_atomically(file, [&](const std::filesystem::path& tmp) {
-    H5::H5File f(tmp.string(), H5F_ACC_TRUNC);
+  write_h5_atomically(file, [&](H5::H5File& f) {
     write_provenance(f, "");
     write_attribute(f, "time_s", world.time_s());
     write_attribute(f, "step", static_cast<double>(world.step_count()));
@@ -420,7 +419,6 @@ void save_bonds_clumps_checkpoint(const std::filesystem::path& file, const dem::
       write_log_group(root, c.log);
     }
     if (clumps) write_clumps_group(root, clumps->bodies());
-    f.close();
   });
 }
 

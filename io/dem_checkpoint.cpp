@@ -1,6 +1,7 @@
 #include "io/dem_checkpoint.hpp"
 
 #include <atomic>
+#include <cmath>
 #include <cstdio>
 #include <limits>
 #include <optional>
@@ -164,6 +165,10 @@ class FieldReader {
       const std::optional<std::size_t> n = expected_rows(rows);
       if constexpr (std::is_same_v<E, Vec3>) {
         const auto a = array<double>(name, 3, n);
+        for (std::size_t i = 0; i < a.size(); ++i)
+          if (!std::isfinite(a[i]))
+            fail(path_ + "/" + name + " holds " + (a[i] > 0 ? "+inf" : "-inf") + " at row " + std::to_string(i / 3 + 1) +
+                 ": the checkpoint is damaged; restart from an earlier one or run the scene again");
         v.resize(a.size() / 3);
         for (std::size_t i = 0; i < v.size(); ++i) v[i] = Vec3(a[3 * i], a[3 * i + 1], a[3 * i + 2]);
       } else {
@@ -221,7 +226,11 @@ class FieldReader {
   std::uint64_t u64(const std::string& name) const {
     return scalar<std::uint64_t>(name, H5T_INTEGER, "an integer");
   }
-  double f64(const std::string& name) const { return scalar<double>(name, H5T_FLOAT, "a number"); }
+  double f64(const std::string& name) const {
+    const double x = scalar<double>(name, H5T_FLOAT, "a number");
+    if (std::isnan(x)) fail(where_attribute(name) + " is NaN: the checkpoint is damaged");
+    return x;
+  }
   const H5::Group& current() const { return g_; }
 
  private:
@@ -263,8 +272,19 @@ class FieldReader {
     if (c != cols) fail(item + " has " + std::to_string(c) + " columns, expected " + std::to_string(cols));
     if (rows && r != *rows)
       fail(item + " has " + std::to_string(r) + " rows, expected " + std::to_string(*rows));
+    // a damaged header must not make us allocate without bound: 2^27 elements (1 GiB of
+    // doubles) is far above any state in the DEM domain (2e6 particles, their contacts)
+    if (static_cast<double>(r) * static_cast<double>(c) > static_cast<double>(std::size_t{1} << 27))
+      fail(item + " has " + std::to_string(r) + " x " + std::to_string(c) + " elements: not plausible (damaged file?)");
     std::vector<T> v(r * c);
     if (!v.empty()) ds.read(v.data(), h5_type<T>());
+    // no NaN is ever saved (the run faults first): one here is damage, refused now rather than
+    // at the first step after the restore
+    if constexpr (std::is_floating_point_v<T>)
+      for (std::size_t i = 0; i < v.size(); ++i)
+        if (std::isnan(v[i]))
+          fail(item + " holds NaN at row " + std::to_string(i / c + 1) + ": the checkpoint is damaged; restart "
+                      "from an earlier one or run the scene again");
     return v;
   }
   // The first array of a kind sets its count; the later ones must have it.
@@ -332,15 +352,8 @@ void write_dem_checkpoint(const fs::path& file, const dem::World& world, const D
                           const DemOutputPosition& output, const dem::BondNetwork* bonds,
                           const dem::ClumpSystem* clumps, const std::vector<CheckpointSection>& sections) {
   const dem::WorldCheckpoint c = world.checkpoint();
-  write_atomically(file, [&](const fs::path& tmp) {
-    try {
-      H5::Exception::dontPrint();
-      H5::H5File f(tmp.string(), H5F_ACC_TRUNC);
-      write_checkpoint_file(f, c, world, meta, output, bonds, clumps, sections);
-      f.close();
-    } catch (const H5::Exception& e) {
-      throw std::runtime_error("HDF5 error writing the checkpoint " + file.string() + ": " + e.getDetailMsg());
-    }
+  write_h5_atomically(file, [&](H5::H5File& f) {
+    write_checkpoint_file(f, c, world, meta, output, bonds, clumps, sections);
   });
 }
 

@@ -22,12 +22,7 @@ namespace {
 namespace fs = std::filesystem;
 using dem::Vec3;
 
-std::string sanitize(const std::string& name) {
-  std::string s = name.empty() ? std::string("wall") : name;
-  for (char& c : s)
-    if (!((c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_')) c = '_';
-  return s;
-}
+std::string sanitize(const std::string& name) { return hdf5_safe_name(name); }
 
 std::string num(double x) {
   char b[40];
@@ -225,13 +220,7 @@ std::uint64_t new_run_id() {
   return id;
 }
 
-void append_text(const fs::path& p, const std::string& text) {
-  std::ofstream out(p, std::ios::binary | std::ios::app);
-  if (!out) throw std::runtime_error("cannot open " + p.string() + " for appending");
-  out << text;
-  out.close();
-  if (!out) throw std::runtime_error("append failed: " + p.string());
-}
+void append_text(const fs::path& p, const std::string& text) { append_file_checked(p, text); }
 
 std::string run_prefix(std::uint64_t run_id) {
   char b[24];
@@ -448,14 +437,47 @@ void DemOutput::open_live_part() {
   live_tmp_ = temporary_name_for(files_.parts / file_name("", next_part_));
   h5_guard("creating " + live_tmp_.string(), [&] {
     H5::Exception::dontPrint();
-    live_ = std::make_unique<H5::H5File>(live_tmp_.string(), H5F_ACC_TRUNC);
+    // in memory until the part is closed (write_h5_image: one checked write of the whole part)
+    live_ = std::make_unique<H5::H5File>(new_in_memory_file("dem_part"));
     live_->createGroup("/snapshots");
   });
 }
 
+namespace {
+// No non-finite number reaches a time series (an energy overflows long before a state does: a
+// sphere spinning at 1e300 rad/s has a finite state and an infinite rotational energy). The run
+// faults here (dem::SimulationError: the session publishes the outputs as "faulted", exit 1),
+// naming the column and the particle whose motion overflows.
+void check_finite_row(const dem::World& world, const std::vector<std::string>& names,
+                      const std::vector<double>& row) {
+  for (std::size_t c = 0; c < row.size(); ++c) {
+    if (std::isfinite(row[c])) continue;
+    const dem::Particles& p = world.particles();
+    std::uint32_t culprit = std::numeric_limits<std::uint32_t>::max();
+    std::string details = "no particle's own motion overflows: a wall's motion or load does (its speed or its "
+                          "contacts' stiffness is outside what the time step resolves)";
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const double spin = p.inv_inertia[i] > 0.0 ? p.omega[i].squaredNorm() / p.inv_inertia[i] : 0.0;
+      const double e = p.mass[i] * p.v[i].squaredNorm() + spin;
+      if (!std::isfinite(e)) {
+        culprit = p.id[i];
+        details = "particle " + std::to_string(p.id[i]) + ": |v| = " + num(p.v[i].norm()) + " m/s, |omega| = " +
+                  num(p.omega[i].norm()) + " rad/s, so its kinetic energy overflows; give speeds that move a "
+                  "particle well under its radius per time step";
+        break;
+      }
+    }
+    throw dem::SimulationError("the time series column " + names[c] + " is " + num(row[c]) + " at step " +
+                                   std::to_string(world.step_count()) + " (t = " + num(world.time_s()) + " s)",
+                               world.step_count(), culprit, details);
+  }
+}
+}  // namespace
+
 void DemOutput::record(const dem::World& world) {
   if (done_) throw std::logic_error("DemOutput: record after finish");
   const std::vector<double> row = dem_timeseries_row(world);
+  check_finite_row(world, series_.front().names, row);
   Table& t = series_.front();
   for (std::size_t c = 0; c < row.size(); ++c) t.columns[c].push_back(row[c]);
   last_record_step_ = world.step_count();
@@ -569,6 +591,15 @@ void DemOutput::snapshot(const dem::World& world) {
   s << "      </Grid>\n";
   entry.xdmf = s.str();
   snapshots_.push_back(std::move(entry));
+  // the live part is held in memory until it is closed: a long stretch between publications
+  // closes it once it holds 64 MiB (the index links it at the next publication), so that memory
+  // stays bounded by that and not by the run's length
+  constexpr hsize_t max_live_part_bytes = hsize_t{64} << 20;
+  if (live_) {
+    hsize_t bytes = 0;
+    h5_guard("sizing the part " + live_tmp_.string(), [&] { bytes = live_->getFileSize(); });
+    if (bytes > max_live_part_bytes) close_live_part();
+  }
 }
 
 DemOutputPosition DemOutput::position() const {
@@ -592,6 +623,17 @@ void DemOutput::close_live_part() {
     H5::Group xg = meta.createGroup("xdmf");
     for (const SnapshotRecord& r : snapshots_)
       if (r.file.empty()) write_text(xg, r.name, r.xdmf);
+    try {
+      write_h5_image(f, live_tmp_);
+    } catch (const WriteError& e) {
+      std::error_code ec;
+      fs::remove(live_tmp_, ec);
+      throw WriteError(files_.parts / name, e.action, e.code);
+    } catch (...) {
+      std::error_code ec;
+      fs::remove(live_tmp_, ec);
+      throw;
+    }
     f.close();
   });
   live_.reset();
@@ -627,9 +669,7 @@ void DemOutput::publish_rows(std::vector<std::string>& superseded) {
   merged.file = files_.parts.filename().string() + "/" + name;
   fs::create_directories(files_.parts);
   h5_guard("writing the rows " + name, [&] {
-    write_atomically(files_.parts / name, [&](const fs::path& tmp) {
-      H5::Exception::dontPrint();
-      H5::H5File f(tmp.string(), H5F_ACC_TRUNC);
+    write_h5_atomically(files_.parts / name, [&](H5::H5File& f) {
       for (std::size_t s = 0; s < state_.size(); ++s) {
         const Table& t = series_[s];
         H5::Group g = f.createGroup("/" + state_[s].group);
@@ -643,7 +683,6 @@ void DemOutput::publish_rows(std::vector<std::string>& superseded) {
       H5::Group meta = f.createGroup("/part");
       write_attribute(meta, "format", std::string(kPartFormat) + ": time-series rows of a run; read them through dem.h5");
       write_u64_attribute(meta, "run_id", run_id_);
-      f.close();
     });
   });
   ++next_rows_;
@@ -773,12 +812,7 @@ void DemOutput::publish_with(const dem::World& world, const std::string& status,
   // it when a restart cuts the outputs back
   if (cut_back) write_text_atomically(files_.xdmf, xdmf_text());
   h5_guard("writing the index " + files_.h5.string(), [&] {
-    write_atomically(files_.h5, [&](const fs::path& tmp) {
-      H5::Exception::dontPrint();
-      H5::H5File f(tmp.string(), H5F_ACC_TRUNC);
-      write_index(f, world, status, fault);
-      f.close();
-    });
+    write_h5_atomically(files_.h5, [&](H5::H5File& f) { write_index(f, world, status, fault); });
   });
   if (!cut_back) write_text_atomically(files_.xdmf, xdmf_text());
   ++publications_;

@@ -1,7 +1,12 @@
 #include "io/hdf5_writer.hpp"
 
+#include <unistd.h>
+
+#include <atomic>
 #include <limits>
 #include <stdexcept>
+
+#include "io/atomic_file.hpp"
 
 #include "thixodem_version.hpp"
 
@@ -29,6 +34,13 @@ std::string without_trailing_nuls(std::string s) {
   return s;
 }
 }  // namespace
+
+std::string hdf5_safe_name(const std::string& name) {
+  std::string s = name.empty() ? std::string("wall") : name;
+  for (char& c : s)
+    if (!((c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_')) c = '_';
+  return s;
+}
 
 void write_dataset(H5::Group& group, const std::string& name, const std::vector<double>& values) {
   const hsize_t d[1] = {values.size()};
@@ -133,6 +145,36 @@ H5::H5File in_memory_file(const std::string& name) {
   H5::FileAccPropList fapl;
   fapl.setCore(1 << 20, false);  // grow in 1 MiB steps; never written to disk
   return H5::H5File(name, H5F_ACC_TRUNC, H5::FileCreatPropList::DEFAULT, fapl);
+}
+
+H5::H5File new_in_memory_file(const std::string& what) {
+  static std::atomic<unsigned long long> counter{0};
+  return in_memory_file("mem_" + what + "_" + std::to_string(::getpid()) + "_" + std::to_string(counter++) + ".h5");
+}
+
+void write_h5_image(H5::H5File& f, const std::filesystem::path& path) {
+  if (H5Fflush(f.getId(), H5F_SCOPE_LOCAL) < 0)
+    throw H5::FileIException("write_h5_image", "H5Fflush failed for " + path.string());
+  const ssize_t size = H5Fget_file_image(f.getId(), nullptr, 0);
+  if (size < 0) throw H5::FileIException("write_h5_image", "H5Fget_file_image failed for " + path.string());
+  std::vector<char> bytes(static_cast<std::size_t>(size));
+  if (H5Fget_file_image(f.getId(), bytes.data(), bytes.size()) != size)
+    throw H5::FileIException("write_h5_image", "H5Fget_file_image failed for " + path.string());
+  write_file_checked(path, bytes.data(), bytes.size());
+}
+
+void write_h5_atomically(const std::filesystem::path& target, const std::function<void(H5::H5File&)>& fill) {
+  write_atomically(target, [&](const std::filesystem::path& tmp) {
+    try {
+      H5::Exception::dontPrint();
+      H5::H5File f = new_in_memory_file(target.filename().string());
+      fill(f);
+      write_h5_image(f, tmp);
+      f.close();
+    } catch (const H5::Exception& e) {
+      throw std::runtime_error("HDF5 error writing " + target.string() + ": " + e.getDetailMsg());
+    }
+  });
 }
 
 }  // namespace thixodem::io

@@ -7,12 +7,19 @@
 #include <H5Cpp.h>
 
 #include <cstdint>
+#include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
 #include "io/table.hpp"
 
 namespace thixodem::io {
+
+// The form a user's name (a wall's) takes in HDF5 paths and column names: every character other
+// than A-Z a-z 0-9 _ replaced by '_', "" by "wall". Two names that give the same form would
+// collide in the file: the scene readers refuse them.
+std::string hdf5_safe_name(const std::string& name);
 
 // The HDF5 memory type of a C++ element type (the array readers and writers of io/ use it).
 template <class T>
@@ -78,5 +85,19 @@ void write_virtual_rows(H5::Group& group, const std::string& name, hsize_t total
 // once at the start of a run against it, so that anything it would refuse (an over-long
 // attribute, an unusual name) is refused then and not after hours of stepping.
 H5::H5File in_memory_file(const std::string& name);
+// The same with a name of its own (a process-wide counter): several may be open at once.
+H5::H5File new_in_memory_file(const std::string& what);
+
+// ---- checked writes of whole files ---------------------------------------------------------------
+// Every HDF5 result file is built in memory (in_memory_file) and its bytes written to disk by
+// io::write_file_checked: the HDF5 library never meets a failing disk (on ENOSPC it would leave a
+// half-flushed file open that its exit handler H5close then crashes on), and a full disk is one
+// checked write(2) that names the file and the reason (io::WriteError, exit 1).
+// write_h5_image writes the current image of the open file `f` to `path`.
+void write_h5_image(H5::H5File& f, const std::filesystem::path& path);
+// Calls fill(file) on a fresh in-memory file, then writes its image atomically to `target`
+// (io::write_atomically: a temporary, then rename). H5::Exception becomes std::runtime_error
+// naming `target`.
+void write_h5_atomically(const std::filesystem::path& target, const std::function<void(H5::H5File&)>& fill);
 
 }  // namespace thixodem::io

@@ -3,7 +3,6 @@
 #include <H5Cpp.h>
 
 #include <cmath>
-#include <fstream>
 #include <string>
 #include <stdexcept>
 
@@ -120,24 +119,8 @@ std::vector<std::filesystem::path> write_kinetics_outputs(const std::filesystem:
   // Nested: the HDF5 file is completed and renamed inside the CSV's write, so a failure in
   // either removes both temporaries and leaves no result file of this run.
   write_atomically(csv, [&](const std::filesystem::path& tmp_csv) {
-    {
-      std::ofstream out(tmp_csv, std::ios::binary | std::ios::trunc);
-      if (!out) throw std::runtime_error("cannot open " + tmp_csv.string() + " for writing");
-      out << text;
-      out.close();
-      if (!out) throw std::runtime_error("write failed: " + tmp_csv.string());
-    }
-    write_atomically(h5, [&](const std::filesystem::path& tmp_h5) {
-      // H5::Exception is not a std::exception: convert, so callers see an ordinary error.
-      try {
-        H5::Exception::dontPrint();
-        H5::H5File file(tmp_h5.string(), H5F_ACC_TRUNC);
-        write_h5(file, series, schedule, info);
-        file.close();
-      } catch (const H5::Exception& e) {
-        throw std::runtime_error("HDF5 error writing " + h5.string() + ": " + e.getDetailMsg());
-      }
-    });
+    write_file_checked(tmp_csv, text.data(), text.size());
+    write_h5_atomically(h5, [&](H5::H5File& file) { write_h5(file, series, schedule, info); });
   });
   return {csv, h5};
 }
@@ -146,10 +129,7 @@ void trial_kinetics_outputs(const std::filesystem::path& dir, const kinetics::Sc
                             const KineticsRunInfo& info) {
   std::filesystem::create_directories(dir);
   const std::filesystem::path probe = temporary_name_for(dir / "kinetics.csv");
-  {
-    std::ofstream out(probe, std::ios::binary | std::ios::trunc);
-    if (!out) throw std::runtime_error("cannot write in the output directory " + dir.string());
-  }
+  write_file_checked(probe, "", 0);  // the directory takes files (WriteError names why not)
   std::filesystem::remove(probe);
   try {
     H5::Exception::dontPrint();

@@ -4,10 +4,12 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <map>
 #include <numbers>
 #include <regex>
 #include <set>
 
+#include "io/hdf5_writer.hpp"
 #include "io/toml_reader.hpp"
 
 namespace thixodem::io {
@@ -99,11 +101,18 @@ void read_translation(TableReader& w, dem::WallMotion& m) {
   if (m.stop_s <= m.start_s) w.fail("motion_stop_s", "expected a time after motion_start_s");
 }
 
-dem::WallSet read_wall(TableReader& w, std::set<std::string>& names) {
+dem::WallSet read_wall(TableReader& w, std::map<std::string, std::string>& names) {
   const std::string name = w.string("name");
   if (name.empty()) w.fail("name", "expected a non-empty name");
-  if (!names.insert(name).second)
-    w.fail("name", "expected a unique wall name, got \"" + name + "\" twice");
+  // unique as written and as the outputs write it (HDF5 groups /walls/<name>, columns <name>_F_x_N)
+  const std::string safe = hdf5_safe_name(name);
+  if (const auto it = names.find(safe); it != names.end())
+    w.fail("name", it->second == name
+                       ? "expected a unique wall name, got \"" + name + "\" twice"
+                       : "expected a wall name that differs from \"" + it->second + "\" in its letters, digits "
+                         "and underscores: the outputs write \"" + name + "\" and \"" + it->second + "\" alike, as \"" +
+                         safe + "\" (every other character becomes _); rename one");
+  names.emplace(safe, name);
   const std::string kind = w.string("kind", {"plane", "cylinder", "cone", "rotor"});
   const NumberRange length = NumberRange::positive().described_as("a length > 0 (mm)");
   dem::WallSet set;
@@ -163,7 +172,8 @@ dem::WallSet read_wall(TableReader& w, std::set<std::string>& names) {
     const double thickness = w.number("thickness_mm", length) * mm;
     const std::int64_t elements = w.integer_or(
         "elements", 32,
-        NumberRange::at_least(12).described_as("a multiple of 4, at least 12 (4 facets per side)"));
+        NumberRange::closed(12, dem_domain::max_rotor_elements)
+            .described_as("a multiple of 4 in [12, 4096] (4 facets per side)"));
     if (elements % 4 != 0)
       w.fail("elements", "expected a multiple of 4 (top, bottom and two rim facets per side), got " +
                              std::to_string(elements));
@@ -216,7 +226,8 @@ DemScene read_dem_scene(const TomlDocument& doc) {
     root.fail("dt_safety", "applies only to the automatic step: give dt_s or dt_safety, not both");
   const std::string run = root.exactly_one_of({"steps", "duration_s"});
   if (run == "steps")
-    s.steps = static_cast<std::uint64_t>(root.integer("steps", NumberRange::at_least(1)));
+    s.steps = static_cast<std::uint64_t>(root.integer(
+        "steps", NumberRange::closed(1, dem_domain::max_steps).described_as("a step count in [1, 1e12]")));
   else
     s.duration_s = root.number("duration_s", NumberRange::positive());
   s.snapshot_interval_s = root.optional_number("snapshot_interval_s", NumberRange::positive());
@@ -265,7 +276,9 @@ DemScene read_dem_scene(const TomlDocument& doc) {
     s.particles_loc = {"particles", p->line()};
     dem::PackingSpec spec;
     spec.seed = seed;
-    spec.count = static_cast<std::size_t>(p->integer("count", NumberRange::at_least(1)));
+    spec.count = static_cast<std::size_t>(p->integer(
+        "count", NumberRange::closed(1, dem_domain::max_particles)
+                     .described_as("a particle count in [1, 2000000] (about 1 kB of memory each)")));
     spec.r_min = p->number("r_min_mm", radius) * mm;
     spec.r_max = p->number("r_max_mm", radius) * mm;
     if (spec.r_max < spec.r_min)
@@ -339,7 +352,7 @@ DemScene read_dem_scene(const TomlDocument& doc) {
   contact.finish();
 
   // ---- walls ----
-  std::set<std::string> names;
+  std::map<std::string, std::string> names;  // the name as the outputs write it -> as given
   for (std::size_t k = 0; k < walls.size(); ++k) {
     s.wall_locs.push_back({"walls[" + std::to_string(k + 1) + "]", walls[k].line()});
     try {
@@ -378,7 +391,74 @@ std::unique_ptr<dem::World> build_dem_world(const DemScene& s, std::optional<int
   } catch (const dem::SetupError& e) {
     throw setup_error_to_input_error(s, e);
   }
+  check_dem_run_domain(s, *world);
   return world;
+}
+
+namespace {
+std::string gnum(double x) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%g", x);
+  return b;
+}
+
+std::string vec_text(const dem::Vec3& v) { return "[" + gnum(v.x()) + ", " + gnum(v.y()) + ", " + gnum(v.z()) + "]"; }
+
+InputError domain_error(const DemScene& s, std::string_view table, std::string_view key, const std::string& what) {
+  const std::string path = table.empty() ? std::string(key) : std::string(table) + "." + std::string(key);
+  return InputError(s.source_name, line_of_key(s.text, s.source_name, table, key), path, what);
+}
+}  // namespace
+
+void check_dem_run_domain(const DemScene& s, const dem::World& world) {
+  const double dt = world.dt_s();
+  if (s.duration_s && *s.duration_s / dt > dem_domain::max_steps)
+    throw domain_error(s, "", "duration_s",
+                       "expected at most " + gnum(dem_domain::max_steps) + " time steps: " + gnum(*s.duration_s) +
+                           " s at dt = " + gnum(dt) + " s is " + gnum(*s.duration_s / dt) +
+                           " steps; give duration_s <= " + gnum(dem_domain::max_steps * dt) + " s");
+  const auto travel = [&](double speed, double radius) { return speed * dt / radius; };
+  for (std::size_t k = 0; k < s.spheres.size(); ++k) {
+    const DemSceneSphere& q = s.spheres[k];
+    const std::string entry = "sphere[" + std::to_string(k + 1) + "]";
+    if (!(travel(q.v.norm(), q.radius) <= dem_domain::max_step_travel_radii))
+      throw InputError(s.source_name, q.line, entry + ".v_m_per_s",
+                       "expected a speed of at most " + gnum(dem_domain::max_step_travel_radii * q.radius / dt) +
+                           " m/s (one radius per time step of " + gnum(dt) + " s), got " + vec_text(q.v) +
+                           ": faster, contacts are stepped over");
+    if (!(q.omega.norm() * dt <= dem_domain::max_step_turn_rad))
+      throw InputError(s.source_name, q.line, entry + ".omega_rad_per_s",
+                       "expected a spin of at most " + gnum(dem_domain::max_step_turn_rad / dt) +
+                           " rad/s (one radian per time step of " + gnum(dt) + " s), got " + vec_text(q.omega) +
+                           ": faster, the rotation is not resolved and the energies overflow");
+  }
+  if (s.packing && !(travel(s.packing_velocity.norm(), s.packing->r_min) <= dem_domain::max_step_travel_radii))
+    throw domain_error(s, "particles", "velocity_m_per_s",
+                       "expected a speed of at most " +
+                           gnum(dem_domain::max_step_travel_radii * s.packing->r_min / dt) +
+                           " m/s (the smallest radius per time step of " + gnum(dt) + " s), got " +
+                           vec_text(s.packing_velocity));
+}
+
+void check_dem_output_domain(const DemScene& s, double dt, std::uint64_t steps, std::uint64_t checkpoint_every) {
+  const auto n = static_cast<double>(steps);
+  const double snapshots = n / static_cast<double>(snapshot_every_steps(s, dt));
+  if (snapshots > dem_domain::max_snapshots)
+    throw domain_error(s, "", "snapshot_interval_s",
+                       "expected at most " + gnum(dem_domain::max_snapshots) + " snapshots in the run, got " +
+                           gnum(snapshots) + " (" + gnum(n) + " steps of " + gnum(dt) +
+                           " s); give snapshot_interval_s >= " + gnum(n * dt / dem_domain::max_snapshots) + " s");
+  const double rows = n / static_cast<double>(timeseries_every_steps(s, dt));
+  if (rows > dem_domain::max_timeseries_rows)
+    throw domain_error(s, "", "timeseries_interval_s",
+                       "expected at most " + gnum(dem_domain::max_timeseries_rows) +
+                           " time-series rows in the run (they are held in memory), got " + gnum(rows) +
+                           "; give timeseries_interval_s >= " + gnum(n * dt / dem_domain::max_timeseries_rows) + " s");
+  if (checkpoint_every > 0 && n / static_cast<double>(checkpoint_every) > dem_domain::max_checkpoints)
+    throw domain_error(s, "output", "checkpoint_interval_s",
+                       "expected at most " + gnum(dem_domain::max_checkpoints) + " checkpoints in the run, got " +
+                           gnum(n / static_cast<double>(checkpoint_every)) + "; give an interval >= " +
+                           gnum(n * dt / dem_domain::max_checkpoints) + " s");
 }
 
 InputError setup_error_to_input_error(const DemScene& s, const dem::SetupError& e) {
@@ -434,12 +514,14 @@ InputError setup_error_to_input_error(const DemScene& s, const dem::SetupError& 
 std::uint64_t steps_for(const DemScene& s, double dt) {
   if (s.steps) return *s.steps;
   const double n = std::round(*s.duration_s / dt);
+  if (!(n <= dem_domain::max_steps)) return static_cast<std::uint64_t>(dem_domain::max_steps);  // refused before
   return n < 1.0 ? 1 : static_cast<std::uint64_t>(n);
 }
 
 namespace {
 std::uint64_t every(double interval_s, double dt) {
   const double n = std::round(interval_s / dt);
+  if (!(n <= dem_domain::max_steps)) return static_cast<std::uint64_t>(dem_domain::max_steps);  // past any run's end
   return n < 1.0 ? 1 : static_cast<std::uint64_t>(n);
 }
 }  // namespace

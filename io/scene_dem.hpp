@@ -110,7 +110,32 @@ std::unique_ptr<dem::World> build_dem_world(const DemScene& scene,
 // [particles]; a wall name → its [[walls]] entry; the time step → dt_s; ...).
 InputError setup_error_to_input_error(const DemScene& scene, const dem::SetupError& e);
 
-// Steps of the run for the time step dt (duration_s rounded to the nearest step, at least 1).
+// The numerical domain of a DEM run (docs/DEM_IO.md, "Numerical domain"): what the scene's keys
+// may ask for once the time step is known. Outside it: InputError at the key, with the limit.
+namespace dem_domain {
+inline constexpr double max_particles = 2e6;       // [particles] count (about 1 kB each in memory)
+inline constexpr double max_rotor_elements = 4096; // a rotor's facets
+inline constexpr double max_steps = 1e12;          // steps of a run (as --steps)
+inline constexpr double max_snapshots = 1e5;       // snapshots of a run
+inline constexpr double max_timeseries_rows = 1e7; // rows of the time series (held in memory: ~8 B per column)
+inline constexpr double max_checkpoints = 1e5;     // periodic checkpoints of a run
+// A particle moves at most its radius and turns at most one radian per time step at the start:
+// beyond, contacts are stepped over and the energies overflow (a sphere at 1e300 rad/s).
+inline constexpr double max_step_travel_radii = 1.0;
+inline constexpr double max_step_turn_rad = 1.0;
+}  // namespace dem_domain
+
+// Checks the scene's run against dem_domain for the world's time step (called by build_dem_world
+// for the scene's own steps and initial speeds): InputError at duration_s / steps, [[sphere]] v /
+// omega, [particles] velocity.
+void check_dem_run_domain(const DemScene& scene, const dem::World& world);
+// The output side for a run of `steps` steps at dt (the command line may change the steps):
+// snapshots, time-series rows and checkpoints within dem_domain. InputError at the interval key.
+void check_dem_output_domain(const DemScene& scene, double dt_s, std::uint64_t steps,
+                             std::uint64_t checkpoint_every);
+
+// Steps of the run for the time step dt (duration_s rounded to the nearest step, at least 1;
+// check_dem_run_domain keeps it at most dem_domain::max_steps).
 std::uint64_t steps_for(const DemScene& scene, double dt_s);
 // Steps between snapshots / time-series rows for the time step dt (at least 1).
 std::uint64_t snapshot_every_steps(const DemScene& scene, double dt_s);

@@ -108,6 +108,20 @@ std::size_t edit_distance(std::string_view a, std::string_view b) {
 // ---- TomlDocument ----------------------------------------------------------------------------
 
 TomlDocument TomlDocument::from_file(const std::filesystem::path& path) {
+  // what a scene file must be, said before reading: a directory read as text is empty (and
+  // then "misses" its first table), a device or pipe may never end
+  std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  if (!ec && std::filesystem::is_directory(status))
+    throw InputError(path.string(), std::nullopt, "",
+                     "is a directory: expected a scene or scenario file (TOML text), e.g. " +
+                         (path / "scene.toml").string());
+  if (!ec && std::filesystem::exists(status) && !std::filesystem::is_regular_file(status))
+    throw InputError(path.string(), std::nullopt, "", "is not a regular file: expected a TOML text file");
+  constexpr std::uintmax_t max_bytes = std::uintmax_t{64} << 20;
+  if (const auto size = std::filesystem::file_size(path, ec); !ec && size > max_bytes)
+    throw InputError(path.string(), std::nullopt, "",
+                     "is " + std::to_string(size) + " bytes: a scene file is at most 64 MiB of TOML text");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path.string(), std::nullopt, "", "cannot read the file (does it exist?)");
   std::ostringstream ss;
@@ -443,6 +457,27 @@ void TableReader::finish() const {
   const long l = first->source().begin.line > 0 ? static_cast<long>(first->source().begin.line)
                                                 : line();
   throw InputError(file_, l, key_path(first->str()), problem);
+}
+
+long line_of_key(const std::string& text, const std::string& source_name, std::string_view table_path,
+                 std::string_view key) {
+  try {
+    const TomlDocument doc = TomlDocument::from_string(text, source_name);
+    TableReader t = doc.root();
+    std::string_view rest = table_path;
+    while (!rest.empty()) {
+      const auto dot = rest.find('.');
+      const std::string_view part = rest.substr(0, dot);
+      rest = dot == std::string_view::npos ? std::string_view() : rest.substr(dot + 1);
+      if (!t.contains(part)) return t.line();
+      auto sub = t.optional_table(part);
+      if (!sub) return t.line();
+      t = *sub;
+    }
+    return t.line_of(key);
+  } catch (...) {  // the text was read once already; any doubt gives line 1
+    return 1;
+  }
 }
 
 }  // namespace thixodem::io

@@ -191,4 +191,11 @@ std::string describe_toml_value(const toml::node& node);
 // Levenshtein distance (for "did you mean" hints); exposed for tests.
 std::size_t edit_distance(std::string_view a, std::string_view b);
 
+// The line of `table_path.key` ("protocol.steady", "max_window_s"; "" for the root) in a TOML
+// text that was read before: the key's line when it is written there, else its table's, else 1
+// (the value is a default). For checks made after reading, on values combined or on the time
+// step, that still name the file, line and key.
+long line_of_key(const std::string& text, const std::string& source_name, std::string_view table_path,
+                 std::string_view key);
+
 }  // namespace thixodem::io

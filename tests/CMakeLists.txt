@@ -9,6 +9,7 @@ add_subdirectory(coupling)
 add_subdirectory(dem_physics)
 add_subdirectory(dem_io)
 add_subdirectory(coupled)
+add_subdirectory(reliability)
 
 # Module boundaries: kinetics and dem never include each other; only coupling sees both; the
 # DEM engine core (the contact pass, the world) includes no bond or clump header.

@@ -225,7 +225,8 @@ TEST_CASE("a run that fails before its first publication leaves no result file b
     out.record(*w);
     out.snapshot(*w);
     tmp = out.temporary_h5();
-    CHECK(fs::exists(tmp));  // the live part is written under a temporary name
+    // the live part is held in memory and written under this temporary name when it is closed
+    CHECK_FALSE(tmp.empty());
     w->advance(3);
     throw std::runtime_error("interrupted");
   } catch (const std::runtime_error& e) {

@@ -386,6 +386,8 @@ TEST_CASE("SIGINT stops thixodem dem with a checkpoint and exit status 130") {
   // far too long to finish (hours): stopped by the signal; a floor at rest and a
   // tall beaker so that nothing can leave the domain meanwhile
   std::string text = replaced(restart_scene(), "steps = 300", "steps = 50000000");
+  // a snapshot every 50 steps would be 1e6 of them, past the DEM domain's 1e5
+  text = replaced(text, "snapshot_interval_s = 1e-3", "snapshot_interval_s = 1.0");
   text = replaced(text, "velocity_mm_per_s = [0.0, 0.0, 10.0]", "velocity_mm_per_s = [0.0, 0.0, 0.0]");
   text = replaced(text, "z_max_mm = 30.0", "z_max_mm = 300.0");
   write(d / "scene.toml", text);
@@ -404,7 +406,7 @@ TEST_CASE("SIGINT stops thixodem dem with a checkpoint and exit status 130") {
   INFO(r.out << r.err);
   CHECK(r.status == 130);
   CHECK(has(r.err, "thixodem: interrupted (signal 2) at step "));
-  CHECK(has(r.err, "continue with: thixodem dem scene.toml --restart run/checkpoint.h5"));
+  CHECK(has(r.err, "continue with: thixodem dem scene.toml --restart run/checkpoint.h5 --threads 1"));
   {
     // what the run had reached is published (the restart completes it)
     H5::H5File f((d / "run" / "dem.h5").string(), H5F_ACC_RDONLY);
