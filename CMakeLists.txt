@@ -41,6 +41,27 @@ if(THIXODEM_NATIVE)
   endif()
 endif()
 
+# ---- sanitizers and fuzzing (docs/RELIABILITY.md) ----
+# THIXODEM_SANITIZE=address,undefined builds every target with AddressSanitizer and
+# UndefinedBehaviorSanitizer (a separate build directory: the whole suite runs under them).
+# THIXODEM_FUZZ=ON (clang only) adds the libFuzzer targets of fuzz/ over the input readers and
+# the checkpoint restore, themselves built with ASan + UBSan.
+set(THIXODEM_SANITIZE "" CACHE STRING "comma-separated -fsanitize= list for every target (e.g. address,undefined)")
+option(THIXODEM_FUZZ "build the libFuzzer targets of fuzz/ (clang)" OFF)
+if(THIXODEM_FUZZ AND NOT THIXODEM_SANITIZE)
+  set(THIXODEM_SANITIZE "address,undefined")
+endif()
+if(THIXODEM_SANITIZE)
+  add_compile_options(-fsanitize=${THIXODEM_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${THIXODEM_SANITIZE})
+endif()
+if(THIXODEM_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "THIXODEM_FUZZ=ON needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++-14 -DCMAKE_C_COMPILER=clang-14")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
+
 # ---- warnings: on and clean, applied to our own targets only ----
 add_library(thixodem_warnings INTERFACE)
 target_compile_options(thixodem_warnings INTERFACE
@@ -77,3 +98,4 @@ if(BUILD_TESTING)
   add_subdirectory(tests)
 endif()
 add_subdirectory(bench)
+add_subdirectory(fuzz)  # the libFuzzer targets (THIXODEM_FUZZ) and their corpus replay (tests)

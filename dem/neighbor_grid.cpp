@@ -18,10 +18,16 @@ void CellGrid::configure(const Vec3& box_lo, const Vec3& box_hi, double min_cell
   cell = min_cell;
   const Vec3 ext = (hi - lo).cwiseMax(Vec3::Constant(min_cell));
   for (;;) {
-    nx = std::max(1, static_cast<int>(std::floor(ext.x() / cell)));
-    ny = std::max(1, static_cast<int>(std::floor(ext.y() / cell)));
-    nz = std::max(1, static_cast<int>(std::floor(ext.z() / cell)));
-    if (cells() <= max_cells) break;
+    // counted in double first: a box of 1e35 m would overflow an int before the cap applies
+    const double fx = std::max(1.0, std::floor(ext.x() / cell));
+    const double fy = std::max(1.0, std::floor(ext.y() / cell));
+    const double fz = std::max(1.0, std::floor(ext.z() / cell));
+    if (fx * fy * fz <= static_cast<double>(max_cells)) {
+      nx = static_cast<int>(fx);
+      ny = static_cast<int>(fy);
+      nz = static_cast<int>(fz);
+      break;
+    }
     cell *= 1.25;
   }
   // stretch cells to cover the box exactly (each edge >= min_cell since n = floor(ext/cell))

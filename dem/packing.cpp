@@ -48,12 +48,23 @@ std::vector<PackedSphere> random_loose_packing(const PackingSpec& spec) {
   // narrow annulus. The positions stay uniformly random.
   std::stable_sort(radii.begin(), radii.end(), [](double a, double b) { return a > b; });
 
-  // hash grid over the bounding box, cells of one largest diameter (+ clearance)
-  const double cell = 2.0 * spec.r_max + spec.clearance;
+  // cells of one largest diameter (+ clearance), larger when the box would need more than
+  // max(2^20, 8 per particle) of them: a huge, nearly empty region (a 1e35 mm box) then costs
+  // a bounded grid instead of an overflowing cell count
+  double cell = 2.0 * spec.r_max + spec.clearance;
   const Vec3 ext = hi - lo;
-  const auto nx = static_cast<std::int64_t>(std::max(1.0, std::floor(ext.x() / cell)));
-  const auto ny = static_cast<std::int64_t>(std::max(1.0, std::floor(ext.y() / cell)));
-  const auto nz = static_cast<std::int64_t>(std::max(1.0, std::floor(ext.z() / cell)));
+  const double max_cells = std::max(double{1 << 20}, 8.0 * static_cast<double>(spec.count));
+  double fx = 1.0, fy = 1.0, fz = 1.0;
+  for (;;) {
+    fx = std::max(1.0, std::floor(ext.x() / cell));
+    fy = std::max(1.0, std::floor(ext.y() / cell));
+    fz = std::max(1.0, std::floor(ext.z() / cell));
+    if (fx * fy * fz <= max_cells) break;
+    cell *= 1.25;
+  }
+  const auto nx = static_cast<std::int64_t>(fx);
+  const auto ny = static_cast<std::int64_t>(fy);
+  const auto nz = static_cast<std::int64_t>(fz);
   const Vec3 csize(ext.x() / static_cast<double>(nx), ext.y() / static_cast<double>(ny),
                    ext.z() / static_cast<double>(nz));
   std::vector<std::vector<std::uint32_t>> cells(static_cast<std::size_t>(nx * ny * nz));

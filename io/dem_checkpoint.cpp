@@ -3,11 +3,14 @@
 #include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <limits>
+#include <new>
 #include <optional>
 #include <stdexcept>
 #include <type_traits>
 
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include "io/atomic_file.hpp"
@@ -373,7 +376,56 @@ void trial_dem_checkpoint(const dem::World& world, const DemCheckpointMeta& meta
   }
 }
 
+namespace {
+
+#if defined(__SANITIZE_ADDRESS__)
+#define THIXODEM_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define THIXODEM_ASAN 1
+#endif
+#endif
+
+// The address space of the process capped for the life of the object at what it uses now plus
+// 2 GiB plus 64 times the file's size. HDF5 takes the sizes of its internal heaps and buffers
+// from the file's headers: a damaged checkpoint once made it allocate and clear 22 GB (and the
+// restart was killed for memory) instead of failing. Under the cap such an allocation fails,
+// HDF5 reports an error and the checkpoint is refused as damaged. Not under AddressSanitizer,
+// which reserves terabytes of address space for its shadow memory.
+class ReadMemoryCap {
+ public:
+  explicit ReadMemoryCap(const fs::path& file) {
+#ifndef THIXODEM_ASAN
+    std::error_code ec;
+    const auto bytes = fs::file_size(file, ec);
+    long pages = 0;
+    std::ifstream statm("/proc/self/statm");
+    if (ec || !(statm >> pages) || ::getrlimit(RLIMIT_AS, &old_) != 0) return;
+    const double used = static_cast<double>(pages) * static_cast<double>(::sysconf(_SC_PAGESIZE));
+    const double cap = used + 2.0 * (1u << 30) + 64.0 * static_cast<double>(bytes);
+    if (old_.rlim_cur != RLIM_INFINITY && static_cast<double>(old_.rlim_cur) <= cap) return;
+    rlimit l = old_;
+    l.rlim_cur = static_cast<rlim_t>(cap);
+    active_ = ::setrlimit(RLIMIT_AS, &l) == 0;
+#else
+    (void)file;
+#endif
+  }
+  ~ReadMemoryCap() {
+    if (active_) ::setrlimit(RLIMIT_AS, &old_);
+  }
+  ReadMemoryCap(const ReadMemoryCap&) = delete;
+  ReadMemoryCap& operator=(const ReadMemoryCap&) = delete;
+
+ private:
+  rlimit old_{};
+  bool active_ = false;
+};
+
+}  // namespace
+
 DemCheckpoint read_dem_checkpoint(const fs::path& file) {
+  const ReadMemoryCap cap(file);
   const auto fail = [&](const std::string& problem) -> void {
     throw InputError(file.string(), std::nullopt, "checkpoint", problem);
   };
@@ -419,12 +471,15 @@ DemCheckpoint read_dem_checkpoint(const fs::path& file) {
     f.close();
   } catch (const H5::Exception& e) {
     fail("HDF5 error while reading (" + e.getDetailMsg() + "): damaged file?");
+  } catch (const std::bad_alloc&) {
+    fail("reading it asks for more memory than a checkpoint of its size can need: the file is damaged");
   }
   return c;
 }
 
 void read_checkpoint_section(const fs::path& file, const std::string& name,
                              const std::function<void(const H5::Group&)>& read) {
+  const ReadMemoryCap cap(file);
   try {
     H5::Exception::dontPrint();
     H5::H5File f(file.string(), H5F_ACC_RDONLY);

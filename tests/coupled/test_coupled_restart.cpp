@@ -1,4 +1,6 @@
 #include <catch2/catch.hpp>
+#include <unistd.h>
+
 #include <filesystem>
 #include <string>
 
@@ -15,7 +17,8 @@ using test_support::slurp;
 
 namespace {
 fs::path scratch(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("thixodem_coupled_" + name);
+  // the pid in the name: suites of other checkouts on the same machine run this test too
+  const fs::path d = fs::temp_directory_path() / ("thixodem_coupled_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(d);
   return d;
 }

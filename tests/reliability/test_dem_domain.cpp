@@ -13,6 +13,8 @@
 #include <limits>
 #include <string>
 
+#include "dem/neighbor_grid.hpp"
+#include "dem/packing.hpp"
 #include "dem/world.hpp"
 #include "driver/dem_run.hpp"
 #include "io/dem_output.hpp"
@@ -151,4 +153,27 @@ normal = [0.0, 0.0, -1.0]
   // the sanitised form itself
   CHECK(io::hdf5_safe_name("x/y") == "x_y");
   CHECK(io::hdf5_safe_name("beaker 2.5") == "beaker_2_5");
+}
+
+TEST_CASE("a packing region or a domain of 1e35 mm gets a bounded cell grid, not an overflowing cell count") {
+  // fuzz finding (fuzz/corpus/fuzz_dem_scene/finding-packing-box-1e35mm.toml): the packing's
+  // hash grid counted its cells in an int64 cast of 2.7e34 (undefined), then would have
+  // allocated them; the engine's cell grid did the same in int
+  dem::PackingSpec spec;
+  spec.count = 12;
+  spec.r_min = 1e-3;
+  spec.r_max = 1.5e-3;
+  spec.region.shape = dem::PackingRegion::Shape::box;
+  spec.region.box_min = dem::Vec3(-8e-3, -8e-3, 0.0);
+  spec.region.box_max = dem::Vec3(8e-3, 8.2e31, 12e-3);
+  const auto packed = dem::random_loose_packing(spec);
+  CHECK(packed.size() == 12);
+  dem::CellGrid grid;
+  grid.configure(dem::Vec3(0.0, 0.0, 0.0), dem::Vec3(1e32, 1e32, 1e32), 3e-3, 1 << 20);
+  CHECK(grid.cells() <= std::size_t{1} << 20);
+  CHECK(grid.cells() >= 1);
+  // the scene itself ends in an input error (its particles lie outside the cup), quickly
+  const std::string text = test_support::slurp(fs::path(THIXODEM_SOURCE_DIR) / "fuzz" / "corpus" / "fuzz_dem_scene" /
+                                               "finding-packing-box-1e35mm.toml");
+  CHECK_THROWS_AS(io::build_dem_world(io::parse_dem_scene(text, "finding.toml"), 1), io::InputError);
 }

@@ -1,0 +1,39 @@
+#!/usr/bin/env bash
+# Runs the libFuzzer targets for a bounded time each (not part of CI; docs/RELIABILITY.md):
+#   fuzz/run.sh [SECONDS_PER_TARGET] [TARGET ...]      (default 300 s, all four targets)
+#   FUZZ_RUNS=1000000 fuzz/run.sh 900                   (each until 1e6 executions, at most 900 s)
+# Builds build-fuzz/ with clang-14 (-DTHIXODEM_FUZZ=ON: ASan + UBSan + libFuzzer), runs each
+# target niced on its working corpus (build-fuzz/corpus/TARGET, seeded with the committed
+# fuzz/corpus/TARGET), stops at the first crash, leak, sanitizer report or 10 s hang (the input
+# lands in build-fuzz/artifacts/), prints the executions, and merges what added coverage into
+# fuzz/corpus/TARGET (commit it: the suite replays that corpus in every build).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+secs=${1:-300}
+[[ $# -gt 0 ]] && shift
+targets=("$@")
+[[ ${#targets[@]} -eq 0 ]] && targets=(fuzz_kinetics_scenario fuzz_dem_scene fuzz_coupled_scene fuzz_checkpoint)
+jobs=${FUZZ_BUILD_JOBS:-2}
+cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_C_COMPILER=clang-14 \
+  -DCMAKE_CXX_COMPILER=clang++-14 -DTHIXODEM_FUZZ=ON -DBUILD_TESTING=OFF -DTHIXODEM_NATIVE=OFF >/dev/null
+nice -n 10 cmake --build build-fuzz -j"$jobs" --target "${targets[@]}"
+mkdir -p build-fuzz/artifacts
+export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:allocator_may_return_null=1}
+export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
+export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$PWD/fuzz/lsan.supp:print_suppressions=0}
+export OMP_NUM_THREADS=1 OMP_WAIT_POLICY=passive
+status=0
+for t in "${targets[@]}"; do
+  work=build-fuzz/corpus/$t
+  mkdir -p "$work"
+  echo "== $t: ${secs} s"
+  if ! nice -n 10 "build-fuzz/fuzz/$t" "$work" "fuzz/corpus/$t" -max_total_time="$secs" -runs="${FUZZ_RUNS:--1}" -timeout=10 \
+      -rss_limit_mb=2048 -max_len="$([[ $t == fuzz_checkpoint ]] && echo 262144 || echo 65536)" -print_final_stats=1 -artifact_prefix="build-fuzz/artifacts/$t-" \
+      >"build-fuzz/$t.log" 2>&1; then
+    echo "$t: FINDING (build-fuzz/$t.log, build-fuzz/artifacts/$t-*)"
+    status=1
+  fi
+  grep -E "stat::number_of_executed_units|stat::peak_rss_mb" "build-fuzz/$t.log" || true
+  nice -n 10 "build-fuzz/fuzz/$t" -merge=1 "fuzz/corpus/$t" "$work" >/dev/null 2>&1 || true
+done
+exit $status
