@@ -1,12 +1,16 @@
 #include "io/dem_checkpoint.hpp"
 
 #include <atomic>
+#include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <limits>
+#include <new>
 #include <optional>
 #include <stdexcept>
 #include <type_traits>
 
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include "io/atomic_file.hpp"
@@ -164,6 +168,10 @@ class FieldReader {
       const std::optional<std::size_t> n = expected_rows(rows);
       if constexpr (std::is_same_v<E, Vec3>) {
         const auto a = array<double>(name, 3, n);
+        for (std::size_t i = 0; i < a.size(); ++i)
+          if (!std::isfinite(a[i]))
+            fail(path_ + "/" + name + " holds " + (a[i] > 0 ? "+inf" : "-inf") + " at row " + std::to_string(i / 3 + 1) +
+                 ": the checkpoint is damaged; restart from an earlier one or run the scene again");
         v.resize(a.size() / 3);
         for (std::size_t i = 0; i < v.size(); ++i) v[i] = Vec3(a[3 * i], a[3 * i + 1], a[3 * i + 2]);
       } else {
@@ -221,7 +229,11 @@ class FieldReader {
   std::uint64_t u64(const std::string& name) const {
     return scalar<std::uint64_t>(name, H5T_INTEGER, "an integer");
   }
-  double f64(const std::string& name) const { return scalar<double>(name, H5T_FLOAT, "a number"); }
+  double f64(const std::string& name) const {
+    const double x = scalar<double>(name, H5T_FLOAT, "a number");
+    if (std::isnan(x)) fail(where_attribute(name) + " is NaN: the checkpoint is damaged");
+    return x;
+  }
   const H5::Group& current() const { return g_; }
 
  private:
@@ -263,8 +275,19 @@ class FieldReader {
     if (c != cols) fail(item + " has " + std::to_string(c) + " columns, expected " + std::to_string(cols));
     if (rows && r != *rows)
       fail(item + " has " + std::to_string(r) + " rows, expected " + std::to_string(*rows));
+    // a damaged header must not make us allocate without bound: 2^27 elements (1 GiB of
+    // doubles) is far above any state in the DEM domain (2e6 particles, their contacts)
+    if (static_cast<double>(r) * static_cast<double>(c) > static_cast<double>(std::size_t{1} << 27))
+      fail(item + " has " + std::to_string(r) + " x " + std::to_string(c) + " elements: not plausible (damaged file?)");
     std::vector<T> v(r * c);
     if (!v.empty()) ds.read(v.data(), h5_type<T>());
+    // no NaN is ever saved (the run faults first): one here is damage, refused now rather than
+    // at the first step after the restore
+    if constexpr (std::is_floating_point_v<T>)
+      for (std::size_t i = 0; i < v.size(); ++i)
+        if (std::isnan(v[i]))
+          fail(item + " holds NaN at row " + std::to_string(i / c + 1) + ": the checkpoint is damaged; restart "
+                      "from an earlier one or run the scene again");
     return v;
   }
   // The first array of a kind sets its count; the later ones must have it.
@@ -332,15 +355,8 @@ void write_dem_checkpoint(const fs::path& file, const dem::World& world, const D
                           const DemOutputPosition& output, const dem::BondNetwork* bonds,
                           const dem::ClumpSystem* clumps, const std::vector<CheckpointSection>& sections) {
   const dem::WorldCheckpoint c = world.checkpoint();
-  write_atomically(file, [&](const fs::path& tmp) {
-    try {
-      H5::Exception::dontPrint();
-      H5::H5File f(tmp.string(), H5F_ACC_TRUNC);
-      write_checkpoint_file(f, c, world, meta, output, bonds, clumps, sections);
-      f.close();
-    } catch (const H5::Exception& e) {
-      throw std::runtime_error("HDF5 error writing the checkpoint " + file.string() + ": " + e.getDetailMsg());
-    }
+  write_h5_atomically(file, [&](H5::H5File& f) {
+    write_checkpoint_file(f, c, world, meta, output, bonds, clumps, sections);
   });
 }
 
@@ -360,7 +376,56 @@ void trial_dem_checkpoint(const dem::World& world, const DemCheckpointMeta& meta
   }
 }
 
+namespace {
+
+#if defined(__SANITIZE_ADDRESS__)
+#define THIXODEM_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define THIXODEM_ASAN 1
+#endif
+#endif
+
+// The address space of the process capped for the life of the object at what it uses now plus
+// 2 GiB plus 64 times the file's size. HDF5 takes the sizes of its internal heaps and buffers
+// from the file's headers: a damaged checkpoint once made it allocate and clear 22 GB (and the
+// restart was killed for memory) instead of failing. Under the cap such an allocation fails,
+// HDF5 reports an error and the checkpoint is refused as damaged. Not under AddressSanitizer,
+// which reserves terabytes of address space for its shadow memory.
+class ReadMemoryCap {
+ public:
+  explicit ReadMemoryCap(const fs::path& file) {
+#ifndef THIXODEM_ASAN
+    std::error_code ec;
+    const auto bytes = fs::file_size(file, ec);
+    long pages = 0;
+    std::ifstream statm("/proc/self/statm");
+    if (ec || !(statm >> pages) || ::getrlimit(RLIMIT_AS, &old_) != 0) return;
+    const double used = static_cast<double>(pages) * static_cast<double>(::sysconf(_SC_PAGESIZE));
+    const double cap = used + 2.0 * (1u << 30) + 64.0 * static_cast<double>(bytes);
+    if (old_.rlim_cur != RLIM_INFINITY && static_cast<double>(old_.rlim_cur) <= cap) return;
+    rlimit l = old_;
+    l.rlim_cur = static_cast<rlim_t>(cap);
+    active_ = ::setrlimit(RLIMIT_AS, &l) == 0;
+#else
+    (void)file;
+#endif
+  }
+  ~ReadMemoryCap() {
+    if (active_) ::setrlimit(RLIMIT_AS, &old_);
+  }
+  ReadMemoryCap(const ReadMemoryCap&) = delete;
+  ReadMemoryCap& operator=(const ReadMemoryCap&) = delete;
+
+ private:
+  rlimit old_{};
+  bool active_ = false;
+};
+
+}  // namespace
+
 DemCheckpoint read_dem_checkpoint(const fs::path& file) {
+  const ReadMemoryCap cap(file);
   const auto fail = [&](const std::string& problem) -> void {
     throw InputError(file.string(), std::nullopt, "checkpoint", problem);
   };
@@ -406,12 +471,15 @@ DemCheckpoint read_dem_checkpoint(const fs::path& file) {
     f.close();
   } catch (const H5::Exception& e) {
     fail("HDF5 error while reading (" + e.getDetailMsg() + "): damaged file?");
+  } catch (const std::bad_alloc&) {
+    fail("reading it asks for more memory than a checkpoint of its size can need: the file is damaged");
   }
   return c;
 }
 
 void read_checkpoint_section(const fs::path& file, const std::string& name,
                              const std::function<void(const H5::Group&)>& read) {
+  const ReadMemoryCap cap(file);
   try {
     H5::Exception::dontPrint();
     H5::H5File f(file.string(), H5F_ACC_RDONLY);
