@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
@@ -71,9 +72,13 @@ std::string run_evaluation_job(const std::string& job_json) {
     result["ok"] = true;
     result["observables"] = obs;
     result["wall_s"] = r.wall_s;
+  } catch (const io::InputError& ex) {
+    // the scene's fault: the caller reports it at its file, line and key (exit 2)
+    result = nlohmann::json{{"ok", false}, {"error", ex.what()}, {"input_error", true},
+                            {"file", ex.file()}, {"key", ex.key()}, {"problem", ex.problem()},
+                            {"line", ex.line() ? nlohmann::json(*ex.line()) : nlohmann::json()}};
   } catch (const std::exception& ex) {
-    result = nlohmann::json{{"ok", false}, {"error", ex.what()},
-                            {"input_error", dynamic_cast<const io::InputError*>(&ex) != nullptr}};
+    result = nlohmann::json{{"ok", false}, {"error", ex.what()}, {"input_error", false}};
   }
   return result.dump();
 }
@@ -109,11 +114,18 @@ EvaluationBatch run_evaluations(EnsemblePool& pool, const std::vector<Evaluation
   if (!cache_dir.empty() && !pending.empty()) fs::create_directories(cache_dir);
   const std::vector<std::string> results = pending.empty() ? std::vector<std::string>{} : pool.run(texts);
   std::string failures;
+  std::optional<nlohmann::json> input_error;  // the first run refused for its input, if every failure was
+  bool other_failure = false;
   for (std::size_t k = 0; k < pending.size(); ++k) {
     const nlohmann::json r = nlohmann::json::parse(results.at(k));
     EvaluationRecord& rec = batch.records[pending[k]];
     rec.rank = pool.rank_of_job(k);
     if (!r.at("ok").get<bool>()) {
+      if (r.value("input_error", false)) {
+        if (!input_error) input_error = r;
+      } else {
+        other_failure = true;
+      }
       failures += "\n  run " + std::to_string(pending[k] + 1) + " of the batch (" + jobs[pending[k]].input.source_name +
                   ", rank " + std::to_string(rec.rank) + "): " + r.at("error").get<std::string>();
       continue;
@@ -122,6 +134,12 @@ EvaluationBatch run_evaluations(EnsemblePool& pool, const std::vector<Evaluation
       rec.observables[name] = v.is_null() ? std::nan("") : v.get<double>();
     rec.wall_s = r.at("wall_s").get<double>();
     ++batch.executed;
+  }
+  if (input_error && !other_failure) {
+    const nlohmann::json& r = *input_error;
+    throw io::InputError(r.at("file").get<std::string>(),
+                         r.at("line").is_null() ? std::nullopt : std::optional<long>(r.at("line").get<long>()),
+                         r.at("key").get<std::string>(), r.at("problem").get<std::string>());
   }
   if (!failures.empty()) throw std::runtime_error("evaluations failed:" + failures);
   return batch;

@@ -18,6 +18,7 @@ InputError::InputError(std::string file, std::optional<long> line, std::string k
     : std::runtime_error(format(file, line, key, problem)),
       file_(std::move(file)),
       line_(line),
-      key_(std::move(key)) {}
+      key_(std::move(key)),
+      problem_(std::move(problem)) {}
 
 }  // namespace thixodem::io

@@ -15,11 +15,13 @@ class InputError : public std::runtime_error {
   const std::string& file() const noexcept { return file_; }
   std::optional<long> line() const noexcept { return line_; }
   const std::string& key() const noexcept { return key_; }
+  const std::string& problem() const noexcept { return problem_; }  // what() without file, line, key
 
  private:
   std::string file_;
   std::optional<long> line_;
   std::string key_;
+  std::string problem_;
 };
 
 // Exit status for bad input, shared by every subcommand.

@@ -7,6 +7,7 @@
 #include <atomic>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <sstream>
 #include <string>
 
@@ -347,4 +348,23 @@ TEST_CASE("dem calibration: recovers a sphere's density from the kinetic energy 
   // the calibrated scene: the [[sphere]] line replaced, its comment kept
   const std::string scene = driver::calibrated_scene_text(spec, r, "calibrated (test)");
   CHECK(has(scene, "  # calibrated (test): was 1000; a guess\n"));
+}
+
+TEST_CASE("calibration: a run refused for its input is reported at its file and key, not as a failed evaluation") {
+  // the flow_table evaluator runs one test time per run: the small scene lists two
+  std::ifstream in(std::string(THIXODEM_SOURCE_DIR) + "/scenes/examples/small-flowtable.toml");
+  std::stringstream text;
+  text << in.rdbuf();
+  driver::EvaluationJob job;
+  job.evaluator = "flow_table";
+  job.input = {text.str(), "small-flowtable.toml", 1};
+  const auto pool = driver::make_evaluation_pool();
+  try {
+    driver::run_evaluations(*pool, {job}, {});
+    FAIL("a flow-table run of two test times was accepted");
+  } catch (const io::InputError& e) {
+    CHECK(e.file() == "small-flowtable.toml");
+    CHECK(e.key() == "rest_min");
+    CHECK(std::string(e.what()).find("one test time per run") != std::string::npos);
+  }
 }

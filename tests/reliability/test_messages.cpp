@@ -25,7 +25,7 @@ TEST_CASE("an unknown command is named, with the commands there are, exit 2") {
   Run r = run_cli("kinetcs", dir);
   CHECK(r.status == 2);
   CHECK(has(r.err, "unknown command 'kinetcs'"));
-  CHECK(has(r.err, "kinetics, verify, dem, run, bench"));
+  CHECK(has(r.err, "kinetics, verify, dem, run, calibrate, bench"));
   CHECK_FALSE(has(r.err, "A subcommand is required"));
   r = run_cli("bench dme", dir);
   CHECK(r.status == 2);
