@@ -15,6 +15,7 @@ add_library(thixodem_driver
   viscometer_sample.cpp    # the viscometer's sample as a DEM world, assembled with bonds and clumps
   viscometer_run.cpp       # the viscometer test as resumable work units
   viscometer_report.cpp    # summary.json, the torque table
+  coupled_section.cpp      # the checkpoint and summary fields every coupled test shares (sample state, settling)
   coupled_run.cpp          # thixodem run: the units through a DEM run session (outputs, checkpoints, restart)
   evaluation.cpp           # evaluators (scene text -> observables), run as batches over an ensemble pool
   evaluation_cache.cpp     # one file per finished evaluation, keyed by its scene text

@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "driver/dem_run_session.hpp"
+#include "driver/coupled_section.hpp"
 #include "driver/settle_cache.hpp"
 #include "driver/viscometer_sample.hpp"
 #include "io/atomic_file.hpp"
@@ -96,13 +97,7 @@ struct SavedRun {
 };
 
 void write_section(H5::Group& g, const SavedRun& s) {
-  const kinetics::PopulationState& p = s.sample.population;
-  put(g, "t_s", p.t_s);
-  put(g, "x_h", p.x_h);
-  put(g, "x_d", p.x_d);
-  put(g, "x_f", p.x_f);
-  put(g, "x_d_inert", p.x_d_inert);
-  put(g, "macro_steps", static_cast<double>(s.sample.macro_steps));
+  write_sample_state(g, s.sample);
   const ViscometerProgress& r = s.progress;
   put(g, "test", r.test);
   put(g, "level", r.level);
@@ -127,25 +122,13 @@ void write_section(H5::Group& g, const SavedRun& s) {
   }
   const ViscometerRunInfo& i = s.info;
   put(g, "wall_s", i.wall_s);
-  put(g, "settle_t_s", i.settling.t_s);
-  put(g, "settle_steps", static_cast<double>(i.settling.steps));
-  put(g, "settle_kinetic_energy_J", i.settling.kinetic_energy_J);
-  put(g, "settle_threshold_J", i.settling.threshold_J);
-  put(g, "settle_converged", i.settling.converged ? 1.0 : 0.0);
-  put(g, "settle_wall_s", i.settling.wall_s);
-  put(g, "settle_from_cache", i.settle_from_cache ? 1.0 : 0.0);
+  write_settle_fields(g, i.settling, i.settle_from_cache);
   put(g, "bed_surface_m", i.bed_surface_m);
 }
 
 SavedRun read_section(const H5::Group& g) {
   SavedRun s;
-  kinetics::PopulationState& p = s.sample.population;
-  p.t_s = attr(g, "t_s");
-  p.x_h = attr(g, "x_h");
-  p.x_d = attr(g, "x_d");
-  p.x_f = attr(g, "x_f");
-  p.x_d_inert = attr(g, "x_d_inert");
-  s.sample.macro_steps = static_cast<std::uint64_t>(attr(g, "macro_steps"));
+  s.sample = read_sample_state(g);
   ViscometerProgress& r = s.progress;
   r.test = static_cast<int>(attr(g, "test"));
   r.level = static_cast<int>(attr(g, "level"));
@@ -172,13 +155,7 @@ SavedRun read_section(const H5::Group& g) {
   }
   ViscometerRunInfo& i = s.info;
   i.wall_s = attr(g, "wall_s");
-  i.settling.t_s = attr(g, "settle_t_s");
-  i.settling.steps = static_cast<std::uint64_t>(attr(g, "settle_steps"));
-  i.settling.kinetic_energy_J = attr(g, "settle_kinetic_energy_J");
-  i.settling.threshold_J = attr(g, "settle_threshold_J");
-  i.settling.converged = attr(g, "settle_converged") != 0.0;
-  i.settling.wall_s = attr(g, "settle_wall_s");
-  i.settle_from_cache = attr(g, "settle_from_cache") != 0.0;
+  i.settling = read_settle_fields(g, i.settle_from_cache);
   i.bed_surface_m = attr(g, "bed_surface_m");
   return s;
 }

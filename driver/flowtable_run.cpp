@@ -11,6 +11,7 @@
 
 #include "driver/dem_run_session.hpp"
 #include "driver/flowtable_sample.hpp"
+#include "driver/coupled_section.hpp"
 #include "driver/settle_cache.hpp"
 #include "io/atomic_file.hpp"
 #include "io/bonds_clumps_h5.hpp"
@@ -346,13 +347,7 @@ nlohmann::json flowtable_summary(const io::CoupledScene& s, const std::vector<Fl
   j["particles"] = info.particles;
   j["threads"] = info.threads;
   j["dt_s"] = info.dt_s;
-  j["settle"] = {{"dem_s", info.settling.t_s},
-                 {"steps", info.settling.steps},
-                 {"converged", info.settling.converged},
-                 {"from_cache", info.settle_from_cache},
-                 {"wall_s", info.settling.wall_s},
-                 {"kinetic_energy_J", info.settling.kinetic_energy_J},
-                 {"threshold_J", info.settling.threshold_J}};
+  j["settle"] = settle_summary(info.settling, info.settle_from_cache);
   j["geometry"] = {{"cone_top_diameter_mm", s.cone.top_diameter_m * 1e3},
                    {"cone_bottom_diameter_mm", s.cone.bottom_diameter_m * 1e3},
                    {"cone_height_mm", s.cone.height_m * 1e3},
@@ -427,13 +422,7 @@ FlowTableRow row_from_json(const nlohmann::json& j) {
 }
 
 void write_section(H5::Group& g, const SavedTest& s) {
-  const kinetics::PopulationState& p = s.sample.population;
-  put(g, "t_s", p.t_s);
-  put(g, "x_h", p.x_h);
-  put(g, "x_d", p.x_d);
-  put(g, "x_f", p.x_f);
-  put(g, "x_d_inert", p.x_d_inert);
-  put(g, "macro_steps", static_cast<double>(s.sample.macro_steps));
+  write_sample_state(g, s.sample);
   const FlowTableProgress& r = s.progress;
   put(g, "phase", static_cast<double>(static_cast<int>(r.phase)));
   put(g, "lift_start_dem_s", r.lift_start_dem_s);
@@ -444,25 +433,13 @@ void write_section(H5::Group& g, const SavedTest& s) {
   io::write_text(g, "last_row", row_json(r.last).dump());
   io::write_dataset(g, "local_shear_by_id", s.local_shear);
   const FlowTableRunInfo& i = s.info;
-  put(g, "settle_t_s", i.settling.t_s);
-  put(g, "settle_steps", static_cast<double>(i.settling.steps));
-  put(g, "settle_kinetic_energy_J", i.settling.kinetic_energy_J);
-  put(g, "settle_threshold_J", i.settling.threshold_J);
-  put(g, "settle_converged", i.settling.converged ? 1.0 : 0.0);
-  put(g, "settle_wall_s", i.settling.wall_s);
-  put(g, "settle_from_cache", i.settle_from_cache ? 1.0 : 0.0);
+  write_settle_fields(g, i.settling, i.settle_from_cache);
   put(g, "run_wall_s", i.wall_s);
 }
 
 SavedTest read_section(const H5::Group& g) {
   SavedTest s;
-  kinetics::PopulationState& p = s.sample.population;
-  p.t_s = attr(g, "t_s");
-  p.x_h = attr(g, "x_h");
-  p.x_d = attr(g, "x_d");
-  p.x_f = attr(g, "x_f");
-  p.x_d_inert = attr(g, "x_d_inert");
-  s.sample.macro_steps = static_cast<std::uint64_t>(attr(g, "macro_steps"));
+  s.sample = read_sample_state(g);
   FlowTableProgress& r = s.progress;
   r.phase = static_cast<FlowPhase>(static_cast<int>(attr(g, "phase")));
   r.lift_start_dem_s = attr(g, "lift_start_dem_s");
@@ -473,13 +450,7 @@ SavedTest read_section(const H5::Group& g) {
   r.last = row_from_json(nlohmann::json::parse(io::read_text(g, "last_row")));
   s.local_shear = io::read_dataset(g, "local_shear_by_id");
   FlowTableRunInfo& i = s.info;
-  i.settling.t_s = attr(g, "settle_t_s");
-  i.settling.steps = static_cast<std::uint64_t>(attr(g, "settle_steps"));
-  i.settling.kinetic_energy_J = attr(g, "settle_kinetic_energy_J");
-  i.settling.threshold_J = attr(g, "settle_threshold_J");
-  i.settling.converged = attr(g, "settle_converged") != 0.0;
-  i.settling.wall_s = attr(g, "settle_wall_s");
-  i.settle_from_cache = attr(g, "settle_from_cache") != 0.0;
+  i.settling = read_settle_fields(g, i.settle_from_cache);
   i.wall_s = attr(g, "run_wall_s");
   return s;
 }

@@ -1,5 +1,7 @@
 #include "driver/viscometer_report.hpp"
 
+#include "driver/coupled_section.hpp"
+
 #include <cstdio>
 
 #include "thixodem_version.hpp"
@@ -25,13 +27,7 @@ nlohmann::json viscometer_summary(const io::CoupledScene& s, const std::vector<T
   j["particles"] = info.particles;
   j["threads"] = info.threads;
   j["dt_s"] = info.dt_s;
-  j["settle"] = {{"dem_s", info.settling.t_s},
-                 {"steps", info.settling.steps},
-                 {"converged", info.settling.converged},
-                 {"from_cache", info.settle_from_cache},
-                 {"wall_s", info.settling.wall_s},
-                 {"kinetic_energy_J", info.settling.kinetic_energy_J},
-                 {"threshold_J", info.settling.threshold_J}};
+  j["settle"] = settle_summary(info.settling, info.settle_from_cache);
   j["geometry"] = {{"beaker_inner_diameter_mm", s.beaker.inner_diameter_m * 1e3},
                    {"rotor_diameter_mm", s.rotor.diameter_m * 1e3},
                    {"rotor_thickness_mm", s.rotor.thickness_m * 1e3},
