@@ -1,6 +1,7 @@
 #include "driver/coupled_section.hpp"
 
 #include "io/hdf5_writer.hpp"
+#include "thixodem_version.hpp"
 
 namespace thixodem::driver {
 namespace {
@@ -64,6 +65,25 @@ nlohmann::json settle_summary(const SettleResult& r, bool from_cache) {
           {"wall_s", r.wall_s},
           {"kinetic_energy_J", r.kinetic_energy_J},
           {"threshold_J", r.threshold_J}};
+}
+
+nlohmann::json summary_head(const io::CoupledScene& s, const SummaryHead& h, const nlohmann::json& test_units) {
+  using nlohmann::json;
+  json j;
+  j["test"] = to_string(s.test);
+  j["name"] = s.name;
+  j["series"] = s.series ? json(*s.series) : json(nullptr);
+  j["units"] = {{"kinetics", s.kinetics.units == kinetics::UnitReading::si ? "si" : "paper-table"},
+                {"shear_model", io::to_string(s.shear_model)}};
+  for (const auto& [k, v] : test_units.items()) j["units"][k] = v;
+  j["thixodem_version"] = version;
+  j["git_hash"] = git_hash;
+  j["wall_s"] = h.wall_s;
+  j["particles"] = h.particles;
+  j["threads"] = h.threads;
+  j["dt_s"] = h.dt_s;
+  j["settle"] = settle_summary(h.settling, h.settle_from_cache);
+  return j;
 }
 
 }  // namespace thixodem::driver

@@ -9,6 +9,7 @@
 
 #include "driver/coupled_sample.hpp"
 #include "driver/settle.hpp"
+#include "io/scene_coupled.hpp"
 
 namespace thixodem::driver {
 
@@ -24,5 +25,19 @@ SettleResult read_settle_fields(const H5::Group& g, bool& from_cache);
 // summary.json's "settle" object: dem_s, steps, converged, from_cache, wall_s,
 // kinetic_energy_J, threshold_J.
 nlohmann::json settle_summary(const SettleResult& r, bool from_cache);
+
+// What summary.json opens with for every coupled test: test, name, series, units (kinetics,
+// shear_model, then `test_units`, the test's own), thixodem_version, git_hash, wall_s,
+// particles, threads, dt_s, settle.
+struct SummaryHead {
+  double wall_s = 0.0;
+  std::size_t particles = 0;
+  int threads = 0;
+  double dt_s = 0.0;
+  SettleResult settling;
+  bool settle_from_cache = false;
+};
+nlohmann::json summary_head(const io::CoupledScene& scene, const SummaryHead& head,
+                            const nlohmann::json& test_units);
 
 }  // namespace thixodem::driver

@@ -19,7 +19,6 @@
 #include "io/dem_output.hpp"
 #include "io/hdf5_writer.hpp"
 #include "io/input_error.hpp"
-#include "thixodem_version.hpp"
 
 namespace thixodem::driver {
 namespace fs = std::filesystem;
@@ -333,21 +332,10 @@ std::optional<double> table1_diameter_mm(std::optional<int> series, double rest_
 nlohmann::json flowtable_summary(const io::CoupledScene& s, const std::vector<FlowTableOutcome>& tests,
                                  const FlowTableRunInfo& info) {
   using nlohmann::json;
-  json j;
-  j["test"] = to_string(s.test);
-  j["name"] = s.name;
-  j["series"] = s.series ? json(*s.series) : json(nullptr);
-  j["units"] = {{"kinetics", s.kinetics.units == kinetics::UnitReading::si ? "si" : "paper-table"},
-                {"shear_model", io::to_string(s.shear_model)},
-                {"diameter", "mm"},
-                {"rest", "min after mixing"}};
-  j["thixodem_version"] = version;
-  j["git_hash"] = git_hash;
-  j["wall_s"] = info.wall_s;
-  j["particles"] = info.particles;
-  j["threads"] = info.threads;
-  j["dt_s"] = info.dt_s;
-  j["settle"] = settle_summary(info.settling, info.settle_from_cache);
+  json j = summary_head(s,
+                        {info.wall_s, info.particles, info.threads, info.dt_s, info.settling,
+                         info.settle_from_cache},
+                        {{"diameter", "mm"}, {"rest", "min after mixing"}});
   j["geometry"] = {{"cone_top_diameter_mm", s.cone.top_diameter_m * 1e3},
                    {"cone_bottom_diameter_mm", s.cone.bottom_diameter_m * 1e3},
                    {"cone_height_mm", s.cone.height_m * 1e3},

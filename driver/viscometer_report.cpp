@@ -4,30 +4,17 @@
 
 #include <cstdio>
 
-#include "thixodem_version.hpp"
 
 namespace thixodem::driver {
 
 nlohmann::json viscometer_summary(const io::CoupledScene& s, const std::vector<TestResult>& tests,
                                   const ViscometerRunInfo& info) {
   using nlohmann::json;
-  json j;
-  j["test"] = to_string(s.test);
-  j["name"] = s.name;
-  j["series"] = s.series ? json(*s.series) : json(nullptr);
-  j["units"] = {{"kinetics", s.kinetics.units == kinetics::UnitReading::si ? "si" : "paper-table"},
-                {"shear_model", io::to_string(s.shear_model)},
-                {"torque", "N m"},
-                {"speed", "rpm"},
-                {"area", "N m rpm"},
-                {"grid", "50 uN m x 0.5 rpm = 25 uN m rpm"}};
-  j["thixodem_version"] = version;
-  j["git_hash"] = git_hash;
-  j["wall_s"] = info.wall_s;
-  j["particles"] = info.particles;
-  j["threads"] = info.threads;
-  j["dt_s"] = info.dt_s;
-  j["settle"] = settle_summary(info.settling, info.settle_from_cache);
+  json j = summary_head(s,
+                        {info.wall_s, info.particles, info.threads, info.dt_s, info.settling,
+                         info.settle_from_cache},
+                        {{"torque", "N m"}, {"speed", "rpm"}, {"area", "N m rpm"},
+                         {"grid", "50 uN m x 0.5 rpm = 25 uN m rpm"}});
   j["geometry"] = {{"beaker_inner_diameter_mm", s.beaker.inner_diameter_m * 1e3},
                    {"rotor_diameter_mm", s.rotor.diameter_m * 1e3},
                    {"rotor_thickness_mm", s.rotor.thickness_m * 1e3},
