@@ -5,11 +5,7 @@
 
 namespace thixodem::driver {
 namespace {
-double attr(const H5::Group& g, const char* name) {
-  double v = 0.0;
-  g.openAttribute(name).read(H5::PredType::NATIVE_DOUBLE, &v);
-  return v;
-}
+double attr(const H5::Group& g, const char* name) { return io::read_number_attribute(g, name); }
 void put(H5::Group& g, const char* name, double v) { io::write_attribute(g, name, v); }
 }  // namespace
 

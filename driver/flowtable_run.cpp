@@ -378,11 +378,7 @@ struct SavedTest {
   FlowTableRunInfo info;
 };
 
-double attr(const H5::Group& g, const char* name) {
-  double v = 0.0;
-  g.openAttribute(name).read(H5::PredType::NATIVE_DOUBLE, &v);
-  return v;
-}
+double attr(const H5::Group& g, const char* name) { return io::read_number_attribute(g, name); }
 void put(H5::Group& g, const char* name, double v) { io::write_attribute(g, name, v); }
 
 nlohmann::json row_json(const FlowTableRow& r) {

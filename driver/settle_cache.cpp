@@ -65,11 +65,7 @@ void write_settle_result(H5::Group& g, const std::string& key, const SettleResul
   io::write_attribute(g, "wall_s", r.wall_s);
 }
 
-double attr(const H5::Group& g, const char* name) {
-  double v = 0.0;
-  g.openAttribute(name).read(H5::PredType::NATIVE_DOUBLE, &v);
-  return v;
-}
+double attr(const H5::Group& g, const char* name) { return io::read_number_attribute(g, name); }
 
 }  // namespace
 

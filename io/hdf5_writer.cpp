@@ -116,6 +116,12 @@ std::string read_string_attribute(const H5::H5Object& object, const std::string&
   return s;
 }
 
+double read_number_attribute(const H5::H5Object& object, const std::string& name) {
+  double v = 0.0;
+  object.openAttribute(name).read(H5::PredType::NATIVE_DOUBLE, &v);
+  return v;
+}
+
 void write_virtual_rows(H5::Group& group, const std::string& name, hsize_t total_rows, hsize_t cols,
                         const std::vector<VirtualRows>& sources) {
   const int rank = cols == 0 ? 1 : 2;

@@ -63,6 +63,7 @@ void write_provenance(H5::H5File& file, const std::string& scenario_text);
 
 std::vector<double> read_dataset(const H5::Group& group, const std::string& name);
 std::string read_string_attribute(const H5::H5Object& object, const std::string& name);
+double read_number_attribute(const H5::H5Object& object, const std::string& name);
 
 // ---- virtual datasets: rows gathered from datasets in other files --------------------------
 // One source of a virtual dataset: the first `rows` elements of the 1-D dataset `dataset`
