@@ -140,12 +140,7 @@ std::unique_ptr<FlowTableAssembly> assemble_flowtable(
     const CoupledSampleOptions& options) {
   auto a = std::make_unique<FlowTableAssembly>();
   a->world = build_flowtable_world(s, a->geometry);
-  try {
-    a->world->initialize();
-  } catch (const dem::SetupError& e) {
-    throw io::InputError(s.source_name, std::nullopt, "sample",
-                         std::string("the sample cannot be set up: ") + e.what());
-  }
+  initialize_sample(*a->world, s);
   a->walls.cone = *a->world->find_wall_set(cone_wall);
   a->walls.table = *a->world->find_wall_set(table_wall);
   a->walls.rim = *a->world->find_wall_set(rim_wall);

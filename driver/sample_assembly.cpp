@@ -1,5 +1,9 @@
 #include "driver/sample_assembly.hpp"
 
+#include <string>
+
+#include "dem/errors.hpp"
+#include "io/input_error.hpp"
 #include "kinetics/bond_stiffness.hpp"
 #include "kinetics/rates.hpp"
 
@@ -42,6 +46,15 @@ CoupledParts attach_coupling(dem::World& world, const io::CoupledScene& s,
   c.sample = std::make_unique<CoupledSample>(world, *c.bonds, *c.clumps, s.kinetics, options,
                                              kinetics::initial_population_state(rates, 0.0));
   return c;
+}
+
+void initialize_sample(dem::World& world, const io::CoupledScene& scene) {
+  try {
+    world.initialize();
+  } catch (const dem::SetupError& e) {
+    throw io::InputError(scene.source_name, std::nullopt, "sample",
+                         std::string("the sample cannot be set up: ") + e.what());
+  }
 }
 
 }  // namespace thixodem::driver

@@ -21,6 +21,10 @@ kinetics::PopulationOptions population_options_for(const io::CoupledScene& scene
 // The macro step's options of the scene (kinetics reading, seed, strain-rate fit).
 CoupledSampleOptions coupled_sample_options_for(const io::CoupledScene& scene);
 
+// world.initialize() of a freshly filled sample; a setup the engine refuses (a particle outside
+// the walls, no finite step) is the scene's fault: io::InputError at `sample`.
+void initialize_sample(dem::World& world, const io::CoupledScene& scene);
+
 // The coupling attached to an initialised, settled world. The members refer to each other and
 // to the world, so the parts do not move and must not outlive the world.
 struct CoupledParts {

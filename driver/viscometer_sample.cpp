@@ -113,12 +113,7 @@ std::unique_ptr<ViscometerAssembly> assemble_viscometer(
     const CoupledSampleOptions& options) {
   auto a = std::make_unique<ViscometerAssembly>();
   a->world = build_viscometer_world(s, a->geometry);
-  try {
-    a->world->initialize();
-  } catch (const dem::SetupError& e) {
-    throw io::InputError(s.source_name, std::nullopt, "sample",
-                         std::string("the sample cannot be set up: ") + e.what());
-  }
+  initialize_sample(*a->world, s);
   a->rotor_set = *a->world->find_wall_set(rotor_wall);
   a->settling = settle_or_restore(*a->world);
   a->bed_surface_m = bed_surface(*a->world);
