@@ -63,7 +63,7 @@ nlohmann::json settle_summary(const SettleResult& r, bool from_cache) {
           {"threshold_J", r.threshold_J}};
 }
 
-nlohmann::json summary_head(const io::CoupledScene& s, const SummaryHead& h, const nlohmann::json& test_units) {
+nlohmann::json summary_head(const io::CoupledScene& s, const CoupledRunInfo& h, const nlohmann::json& test_units) {
   using nlohmann::json;
   json j;
   j["test"] = to_string(s.test);

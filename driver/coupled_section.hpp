@@ -26,18 +26,19 @@ SettleResult read_settle_fields(const H5::Group& g, bool& from_cache);
 // kinetic_energy_J, threshold_J.
 nlohmann::json settle_summary(const SettleResult& r, bool from_cache);
 
-// What summary.json opens with for every coupled test: test, name, series, units (kinetics,
+// What every coupled run knows of itself (each test's run information extends it), and what
+// summary.json opens with for every coupled test: test, name, series, units (kinetics,
 // shear_model, then `test_units`, the test's own), thixodem_version, git_hash, wall_s,
 // particles, threads, dt_s, settle.
-struct SummaryHead {
+struct CoupledRunInfo {
   double wall_s = 0.0;
   std::size_t particles = 0;
-  int threads = 0;
+  int threads = 1;
   double dt_s = 0.0;
   SettleResult settling;
   bool settle_from_cache = false;
 };
-nlohmann::json summary_head(const io::CoupledScene& scene, const SummaryHead& head,
+nlohmann::json summary_head(const io::CoupledScene& scene, const CoupledRunInfo& info,
                             const nlohmann::json& test_units);
 
 }  // namespace thixodem::driver

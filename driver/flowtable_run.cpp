@@ -332,10 +332,7 @@ std::optional<double> table1_diameter_mm(std::optional<int> series, double rest_
 nlohmann::json flowtable_summary(const io::CoupledScene& s, const std::vector<FlowTableOutcome>& tests,
                                  const FlowTableRunInfo& info) {
   using nlohmann::json;
-  json j = summary_head(s,
-                        {info.wall_s, info.particles, info.threads, info.dt_s, info.settling,
-                         info.settle_from_cache},
-                        {{"diameter", "mm"}, {"rest", "min after mixing"}});
+  json j = summary_head(s, info, {{"diameter", "mm"}, {"rest", "min after mixing"}});
   j["geometry"] = {{"cone_top_diameter_mm", s.cone.top_diameter_m * 1e3},
                    {"cone_bottom_diameter_mm", s.cone.bottom_diameter_m * 1e3},
                    {"cone_height_mm", s.cone.height_m * 1e3},

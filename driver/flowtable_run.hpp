@@ -35,6 +35,7 @@
 #include <nlohmann/json.hpp>
 
 #include "driver/coupled_sample.hpp"
+#include "driver/coupled_section.hpp"
 #include "driver/flowtable_analysis.hpp"
 #include "driver/flowtable_sample.hpp"
 #include "driver/settle.hpp"
@@ -138,13 +139,7 @@ struct FlowTableRunOptions {
   std::function<bool(const FlowTableRow&)> after_unit;
 };
 
-struct FlowTableRunInfo {
-  double wall_s = 0.0;
-  std::size_t particles = 0;
-  int threads = 1;
-  double dt_s = 0.0;
-  SettleResult settling;
-  bool settle_from_cache = false;
+struct FlowTableRunInfo : CoupledRunInfo {
   double collar_height_mm = 0.0, settled_top_mm = 0.0;
 };
 

@@ -10,11 +10,8 @@ namespace thixodem::driver {
 nlohmann::json viscometer_summary(const io::CoupledScene& s, const std::vector<TestResult>& tests,
                                   const ViscometerRunInfo& info) {
   using nlohmann::json;
-  json j = summary_head(s,
-                        {info.wall_s, info.particles, info.threads, info.dt_s, info.settling,
-                         info.settle_from_cache},
-                        {{"torque", "N m"}, {"speed", "rpm"}, {"area", "N m rpm"},
-                         {"grid", "50 uN m x 0.5 rpm = 25 uN m rpm"}});
+  json j = summary_head(s, info, {{"torque", "N m"}, {"speed", "rpm"}, {"area", "N m rpm"},
+                                 {"grid", "50 uN m x 0.5 rpm = 25 uN m rpm"}});
   j["geometry"] = {{"beaker_inner_diameter_mm", s.beaker.inner_diameter_m * 1e3},
                    {"rotor_diameter_mm", s.rotor.diameter_m * 1e3},
                    {"rotor_thickness_mm", s.rotor.thickness_m * 1e3},

@@ -12,6 +12,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "driver/coupled_section.hpp"
 #include "driver/settle.hpp"
 #include "driver/viscometer_run.hpp"
 #include "driver/viscometer_sample.hpp"
@@ -19,15 +20,9 @@
 
 namespace thixodem::driver {
 
-struct ViscometerRunInfo {
-  double wall_s = 0.0;
-  std::size_t particles = 0;
-  SettleResult settling;
-  bool settle_from_cache = false;
+struct ViscometerRunInfo : CoupledRunInfo {
   ViscometerGeometry geometry;
   double bed_surface_m = 0.0;
-  double dt_s = 0.0;
-  int threads = 1;
 };
 
 nlohmann::json viscometer_summary(const io::CoupledScene& scene, const std::vector<TestResult>& tests,
