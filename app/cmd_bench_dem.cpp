@@ -68,6 +68,7 @@ struct BenchArgs {
   double bond_k_s = 400.0;   // N/m
   std::string pin_threads = "auto";
   std::string balance = "cost";
+  double rolling_friction = 0.0;  // μ_r of every contact (dem/contact_law_rolling.hpp)
 };
 
 double process_cpu_s() {
@@ -114,6 +115,7 @@ std::string lammps_data_text(const bench::StandardScene& s) {
 int run_bench(const BenchArgs& a) {
   bench::StandardScene s;
   s.rotor = a.scene == "rotor";
+  s.contact.rolling_friction = a.rolling_friction;
   if (!a.lammps_data.empty()) {
     io::write_text_atomically(a.lammps_data, lammps_data_text(s));
     if (!a.json) std::printf("wrote %s (%zu spheres)\n", a.lammps_data.c_str(), s.particles);
@@ -191,6 +193,7 @@ int run_bench(const BenchArgs& a) {
     j["particles"] = w.particles().size();
     j["steps"] = steps;
     j["threads"] = w.threads();
+    j["rolling_friction"] = a.rolling_friction;
     j["threads_pinned"] = pinning.pinned;
     j["pinning"] = pinning.detail;
     j["balance"] = a.balance;
@@ -316,6 +319,10 @@ void add_bench_dem_command(CLI::App& bench, int& exit_code) {
   cmd->add_option("--bond-k-s", args->bond_k_s,
                   "with --bonded: bond shear stiffness k_s in N/m (default 400; 1705 = end of Eqs 16-17)")
       ->check(CLI::PositiveNumber);
+  cmd->add_option("--rolling-friction", args->rolling_friction,
+                  "rolling resistance mu_r of every contact (default 0, the paper's contact; "
+                  "docs/DEM.md 'Rolling resistance')")
+      ->check(CLI::Range(0.0, 1.0));
   cmd->callback([args, &exit_code] { exit_code = run_bench(*args); });
 }
 

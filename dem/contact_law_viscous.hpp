@@ -45,6 +45,11 @@ struct ViscousCoefficients {
   double damp_s = 0.0;  // 2 C_s √k_s
   double mu = 0.0;
   double inv_k_s = 0.0;
+  // rolling resistance (dem/contact_law_rolling.hpp): μ_r, k_r/R*² = 2.25 k_n μ_r², and the
+  // rolling dashpot's c_r/(R* √I_r) = 2 η_r √(2.25 k_n μ_r²)
+  double mu_r = 0.0;
+  double k_r_per_R2 = 0.0;
+  double damp_r = 0.0;
 };
 
 inline ViscousCoefficients viscous_coefficients(const ContactParams& p) {
@@ -55,6 +60,9 @@ inline ViscousCoefficients viscous_coefficients(const ContactParams& p) {
   c.damp_s = 2.0 * p.C_s * std::sqrt(p.k_s);
   c.mu = p.friction;
   c.inv_k_s = p.k_s > 0.0 ? 1.0 / p.k_s : 0.0;
+  c.mu_r = p.rolling_friction;
+  c.k_r_per_R2 = 2.25 * p.k_n * p.rolling_friction * p.rolling_friction;
+  c.damp_r = 2.0 * p.rolling_damping * std::sqrt(c.k_r_per_R2);
   return c;
 }
 

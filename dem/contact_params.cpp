@@ -23,6 +23,10 @@ void check_contact_params(const ContactParams& p, const std::string& which) {
     bad("C_s", p.C_s, "a fraction of critical damping in [0, 1)");
   if (!(std::isfinite(p.friction) && p.friction >= 0.0))
     bad("friction", p.friction, "a Coulomb coefficient >= 0");
+  if (!(std::isfinite(p.rolling_friction) && p.rolling_friction >= 0.0))
+    bad("rolling_friction", p.rolling_friction, "a rolling resistance coefficient >= 0");
+  if (!(std::isfinite(p.rolling_damping) && p.rolling_damping >= 0.0 && p.rolling_damping < 1.0))
+    bad("rolling_damping", p.rolling_damping, "a fraction of critical damping in [0, 1)");
 }
 
 namespace {

@@ -11,6 +11,11 @@
 //    contact has the same restitution whatever the masses; read as N·s/m the damping ratio
 //    would vary from 0.02 to 6 between series and contact types (audit §C).
 //  * friction is the Coulomb coefficient (f^p for particles, f^w for walls).
+//  * rolling_friction μ_r (dimensionless) is not in the paper: the elastic–plastic rolling
+//    resistance of dem/contact_law_rolling.hpp (0 = none, the paper's contact). The rolling
+//    moment of a contact is capped at μ_r R* f_n, R* = r_i r_j/(r_i + r_j) (r_i for a wall).
+//    rolling_damping η_r is its dashpot as a fraction of critical damping (default 0.3, the
+//    value Ai et al. 2011 use; it acts only while rolling_friction > 0).
 #include <cmath>
 #include <string>
 
@@ -22,6 +27,8 @@ struct ContactParams {
   double C_n = 0.0;       // normal dashpot, fraction of critical damping
   double C_s = 0.0;       // tangential dashpot, fraction of critical damping
   double friction = 0.0;  // Coulomb coefficient
+  double rolling_friction = 0.0;  // μ_r, rolling resistance (dem/contact_law_rolling.hpp)
+  double rolling_damping = 0.3;   // η_r, its dashpot as a fraction of critical (Ai et al. 2011)
 
   bool operator==(const ContactParams&) const = default;
 };
@@ -29,7 +36,7 @@ struct ContactParams {
 // Throws SetupError naming `which` ("particle-particle contact", "wall 'beaker'") when a
 // stiffness is not > 0, a damping fraction is negative or ≥ 1 (an over-damped contact never
 // rebounds; the explicit scheme's limit below is derived for 0 ≤ C < 1), or the friction is
-// negative, or anything is not finite.
+// negative, or the rolling friction is negative, or anything is not finite.
 void check_contact_params(const ContactParams& p, const std::string& which);
 
 // Restitution of the linear spring–dashpot contact for damping fraction ζ < 1, counted when the

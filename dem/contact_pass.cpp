@@ -31,10 +31,12 @@ void World::contact_pass(double dt_increment) {
   d.pair_slot = pairs_.law_slot.data();
   d.pair_touch = pairs_.touching.data();
   d.pair_xi = pairs_.xi.data();
+  d.pair_roll = pairs_.roll.data();
   d.wall_offset = wall_contacts_.offset.data();
   d.wall_element = wall_contacts_.element.data();
   d.wall_touch = wall_contacts_.touching.data();
   d.wall_xi = wall_contacts_.xi.data();
+  d.wall_roll = wall_contacts_.roll.data();
   d.elements = elements_.data();
   d.sets = wall_state_.data();
   d.pp = pp_coeffs_;

@@ -17,6 +17,7 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "dem/contact_law_rolling.hpp"
 #include "dem/contact_law_viscous.hpp"
 #include "dem/pair_laws.hpp"
 #include "dem/pair_list.hpp"
@@ -39,10 +40,12 @@ struct PassData {
   const std::int32_t* pair_slot;
   std::uint8_t* pair_touch;
   Vec3* pair_xi;
+  Vec3* pair_roll;
   const std::uint32_t* wall_offset;
   const std::uint32_t* wall_element;
   std::uint8_t* wall_touch;
   Vec3* wall_xi;
+  Vec3* wall_roll;
   const WallElementWorld* elements;
   const WallSetState* sets;
   ViscousCoefficients pp;
@@ -184,12 +187,28 @@ void pass_range(const PassData& d, std::size_t begin, std::size_t end, Vec3* F, 
       const double fjz = f_n * nz + ftz;
       // torques: T_i = −arm_i n × F_t, T_j = −arm_j n × F_t
       const double cx = ny * ftz - nz * fty, cy = nz * ftx - nx * ftz, cz = nx * fty - ny * ftx;
-      const double tjx = -arm_j * cx;
-      const double tjy = -arm_j * cy;
-      const double tjz = -arm_j * cz;
-      const double tix = -arm_i * cx;
-      const double tiy = -arm_i * cy;
-      const double tiz = -arm_i * cz;
+      double tjx = -arm_j * cx;
+      double tjy = -arm_j * cy;
+      double tjz = -arm_j * cz;
+      double tix = -arm_i * cx;
+      double tiy = -arm_i * cy;
+      double tiz = -arm_i * cz;
+      if (d.pp.mu_r > 0.0) {  // the same for every pair of a run: a branch always predicted
+        const std::uint32_t j = d.pair_j[e];
+        const double ri = d.r[i], rj = d.r[j];
+        const Vec3& wi = d.w[i];
+        const Vec3& wj = d.w[j];
+        double mx, my, mz;
+        rolling_resistance(nx, ny, nz, wi.x() - wj.x(), wi.y() - wj.y(), wi.z() - wj.z(),
+                           ri * rj / (ri + rj), rolling_inertia(d.m[i], ri, d.m[j], rj), f_n, d.pp,
+                           d.dt, touching_before, d.pair_roll[e].data(), mx, my, mz);
+        tix += mx;
+        tiy += my;
+        tiz += mz;
+        tjx -= mx;
+        tjy -= my;
+        tjz -= mz;
+      }
       Vec3& Fj = F[jl];
       Fj.x() += fjx;
       Fj.y() += fjy;
@@ -230,6 +249,16 @@ void pass_range(const PassData& d, std::size_t begin, std::size_t end, Vec3* F, 
           load.force_j = Vec3(f_n * nx + ftx, f_n * ny + fty, f_n * nz + ftz);
           load.torque_j = Vec3(-arm_j * cx, -arm_j * cy, -arm_j * cz);
           load.torque_i = Vec3(-arm_i * cx, -arm_i * cy, -arm_i * cz);
+          if (d.pp.mu_r > 0.0) {
+            const double ri = d.r[i], rj = d.r[j];
+            const Vec3 wr = d.w[i] - d.w[j];
+            Vec3 M;
+            rolling_resistance(nx, ny, nz, wr.x(), wr.y(), wr.z(), ri * rj / (ri + rj),
+                               rolling_inertia(d.m[i], ri, d.m[j], rj), f_n, d.pp, d.dt,
+                               touching_before, d.pair_roll[e].data(), M.x(), M.y(), M.z());
+            load.torque_i += M;
+            load.torque_j -= M;
+          }
         }
         PairKinematics k;
         k.i = i;
@@ -297,14 +326,16 @@ void pass_range(const PassData& d, std::size_t begin, std::size_t end, Vec3* F, 
         if (d.wall_touch[e]) {
           d.wall_touch[e] = 0;
           d.wall_xi[e].setZero();
+          d.wall_roll[e].setZero();
         }
         continue;
       }
       const double arm = dist > 0.0 ? dist : 0.0;
       const Vec3 vw = s.surface_velocity(cp);
       const Vec3 v_rel = vi - arm * wi.cross(n) - vw;
+      const bool wall_before = d.wall_touch[e] != 0;
       const ViscousForce vf = viscous_contact(n, delta, v_rel, std::sqrt(d.m[i]), s.coeffs, d.dt,
-                                              d.wall_touch[e] != 0, d.wall_xi[e]);
+                                              wall_before, d.wall_xi[e]);
       d.wall_touch[e] = 1;
       const Vec3 f = vf.f_n * n + vf.f_t;  // on the particle
       fi += f;
@@ -312,6 +343,18 @@ void pass_range(const PassData& d, std::size_t begin, std::size_t end, Vec3* F, 
       acc.wall_force[el.set] -= f;
       acc.wall_torque[el.set] -= (cp - s.axis_point).cross(f);
       acc.wall_power[el.set] += f.dot(vw);
+      if (s.coeffs.mu_r > 0.0) {
+        // the particle is body i of the rolling law, the wall body j (n from the wall to the
+        // particle reversed: the law needs only n's line, w_r is the same for ±n)
+        Vec3 M;
+        const Vec3 wr = wi - s.omega_vec;
+        rolling_resistance(n.x(), n.y(), n.z(), wr.x(), wr.y(), wr.z(), ri,
+                           rolling_inertia(d.m[i], ri, 0.0, 0.0), vf.f_n, s.coeffs, d.dt,
+                           wall_before, d.wall_roll[e].data(), M.x(), M.y(), M.z());
+        ti += M;
+        acc.wall_torque[el.set] -= M;           // a couple: the same about any point
+        acc.wall_power[el.set] += M.dot(s.omega_vec);  // the wall's work through the moment
+      }
       ++acc.wall_count[el.set];
     }
       F[i] += fi;

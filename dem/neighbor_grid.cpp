@@ -203,6 +203,7 @@ void build_pair_list(const Particles& p, const CellGrid& grid, double skin, cons
   out.state.resize(total);
   out.touching.resize(total);
   out.xi.resize(total);
+  out.roll.resize(total);
   out.law_slot.resize(total);
   out.sqrt_m_eff.resize(total);
   // pairs carrying a law state are tracked so that the ones that fall out of reach are reported
@@ -228,6 +229,7 @@ void build_pair_list(const Particles& p, const CellGrid& grid, double skin, cons
           out.state[k] = PairState::dispersed;
           out.touching[k] = 0;
           out.xi[k].setZero();
+          out.roll[k].setZero();
           out.law_slot[k] = -1;
         }
       if (!have_old) continue;
@@ -252,6 +254,8 @@ void build_pair_list(const Particles& p, const CellGrid& grid, double skin, cons
           out.touching[k] = old.touching[fe];
           // ξ is "partner relative to owner"; the owner may have changed
           out.xi[k] = same_owner ? old.xi[fe] : Vec3(-old.xi[fe]);
+          // the rolling moment is the owner's; the partner's is its negative
+          out.roll[k] = same_owner ? old.roll[fe] : Vec3(-old.roll[fe]);
         }
       }
     }
@@ -316,6 +320,7 @@ void build_wall_list(const Particles& p, const std::vector<WallElementWorld>& el
   out.element.resize(total);
   out.touching.resize(total);
   out.xi.resize(total);
+  out.roll.resize(total);
 #pragma omp parallel num_threads(nt)
   {
     counts_to_offsets(chunks, scratch.chunk_start, out.offset);
@@ -327,6 +332,7 @@ void build_wall_list(const Particles& p, const std::vector<WallElementWorld>& el
       for (std::size_t k = out.offset[b]; k < out.offset[e]; ++k) {
         out.touching[k] = 0;
         out.xi[k].setZero();
+        out.roll[k].setZero();
       }
       if (!have_old) continue;
       for (std::size_t i = b; i < e; ++i) {
@@ -336,6 +342,7 @@ void build_wall_list(const Particles& p, const std::vector<WallElementWorld>& el
           if (f < 0) continue;
           out.touching[k] = old.touching[static_cast<std::size_t>(f)];
           out.xi[k] = old.xi[static_cast<std::size_t>(f)];
+          out.roll[k] = old.roll[static_cast<std::size_t>(f)];
         }
       }
     }

@@ -42,6 +42,7 @@ struct PairList {
   std::vector<PairState> state;
   std::vector<std::uint8_t> touching;
   std::vector<Vec3> xi;
+  std::vector<Vec3> roll;  // rolling spring: moment on the owner, N·m (dem/contact_law_rolling.hpp)
   std::vector<std::int32_t> law_slot;
   std::vector<double> sqrt_m_eff;
   std::uint32_t max_per_particle = 0;  // longest row (sizes the contact pass scratch)
@@ -56,6 +57,7 @@ struct WallContactList {
   std::vector<std::uint32_t> element;
   std::vector<std::uint8_t> touching;
   std::vector<Vec3> xi;  // tangential spring, particle relative to the wall, m
+  std::vector<Vec3> roll;  // rolling spring: moment on the particle, N·m
 
   std::size_t entries() const { return element.size(); }
 };

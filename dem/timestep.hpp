@@ -14,6 +14,11 @@
 //  * tangential: k_s on the sliding-plus-rolling mass of two spheres, 1/m_t = Σ(1/m + r²/I)
 //                = 3.5/m*, so m_t = (2/7) m*; its dashpot c_s = 2 C_s √(m* k_s) gives the
 //                mode the damping ratio C_s √(m*/m_t) = C_s √3.5.
+//  * rolling (only with rolling resistance, dem/contact_law_rolling.hpp): k_r = 2.25 k_n μ_r² R*²
+//                on the relative inertia I* of the two lightest spheres (a wall: I of the
+//                lightest, R* = its radius), damping ratio η_r √3.5 (its dashpot is sized on
+//                I_r = 3.5 I*). Undamped it would limit the step only for μ_r above about 0.85
+//                (pairs) or 0.4 (walls) of equal spheres; with η_r = 0.3 and C_n = 0.3, above 0.66 and 0.33.
 // A particle held by several contacts at once has higher frequencies than any single contact
 // (a chain: √2×): that is what the safety factor is for (default 0.2, the usual DEM choice).
 #include <string>

@@ -78,7 +78,7 @@ struct EnergyReport {
   double kinetic_translational = 0.0;  // Σ ½ m v², J
   double kinetic_rotational = 0.0;     // Σ ½ I ω², J
   double gravitational = 0.0;          // −Σ m g·x, J (zero at the origin)
-  double elastic = 0.0;                // Σ contacts ½ k_n δ² + ½ k_s |ξ|², J
+  double elastic = 0.0;                // Σ contacts ½ k_n δ² + ½ k_s |ξ|² + ½ |M_r|²/k_r, J
   double elastic_extensions = 0.0;     // Σ extensions' springs (parallel bonds), J
   double total() const {
     return kinetic_translational + kinetic_rotational + gravitational + elastic + elastic_extensions;

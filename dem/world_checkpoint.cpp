@@ -94,7 +94,7 @@ std::string checkpoint_mismatch(const World& w, const WorldCheckpoint& c) {
   const PairList& l = c.pairs;
   const std::size_t E = l.j.size();
   if (std::string m = offsets_mismatch("pair list", l.offset, N, E); !m.empty()) return m;
-  if (l.state.size() != E || l.touching.size() != E || l.xi.size() != E || l.law_slot.size() != E ||
+  if (l.state.size() != E || l.touching.size() != E || l.xi.size() != E || l.roll.size() != E || l.law_slot.size() != E ||
       l.sqrt_m_eff.size() != E)
     return "pair list: the per-contact arrays do not all have " + n(E) + " entries";
   std::uint32_t longest = 0;
@@ -111,7 +111,7 @@ std::string checkpoint_mismatch(const World& w, const WorldCheckpoint& c) {
   const WallContactList& wl = c.wall_contacts;
   const std::size_t W = wl.element.size();
   if (std::string m = offsets_mismatch("wall list", wl.offset, N, W); !m.empty()) return m;
-  if (wl.touching.size() != W || wl.xi.size() != W)
+  if (wl.touching.size() != W || wl.xi.size() != W || wl.roll.size() != W)
     return "wall list: the per-contact arrays do not all have " + n(W) + " entries";
   const std::size_t elements = w.wall_elements().size();
   for (std::size_t e = 0; e < W; ++e)

@@ -201,6 +201,7 @@ void describe_world_checkpoint(C& c, F& f) {
     f.field("state", c.pairs.state, R::pairs);
     f.field("touching", c.pairs.touching, R::pairs);
     f.field("xi_m", c.pairs.xi, R::pairs);
+    f.field("roll_Nm", c.pairs.roll, R::pairs);
     f.field("law_slot", c.pairs.law_slot, R::pairs);
     f.field("sqrt_m_eff", c.pairs.sqrt_m_eff, R::pairs);
     f.field("max_per_particle", c.pairs.max_per_particle);
@@ -211,6 +212,7 @@ void describe_world_checkpoint(C& c, F& f) {
     f.field("element", c.wall_contacts.element, R::wall_contacts);
     f.field("touching", c.wall_contacts.touching, R::wall_contacts);
     f.field("xi_m", c.wall_contacts.xi, R::wall_contacts);
+    f.field("roll_Nm", c.wall_contacts.roll, R::wall_contacts);
   });
   f.each("walls", c.walls, [&](auto& wall) {
     f.field("name", wall.name);

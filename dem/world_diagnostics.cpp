@@ -4,8 +4,9 @@
 #include <cstdio>
 #include <sstream>
 
-#include "dem/world.hpp"
+#include "dem/contact_law_rolling.hpp"
 #include "dem/message_format.hpp"
+#include "dem/world.hpp"
 
 namespace thixodem::dem {
 namespace {
@@ -26,7 +27,11 @@ EnergyReport World::energies() const {
       if (!pairs_.touching[k]) continue;
       const std::uint32_t j = pairs_.j[k];
       const double delta = p_.radius[i] + p_.radius[j] - (p_.x[j] - p_.x[i]).norm();
-      if (delta > 0.0) e.elastic += viscous_elastic_energy(pp_coeffs_, delta, pairs_.xi[k]);
+      if (delta > 0.0) {
+        e.elastic += viscous_elastic_energy(pp_coeffs_, delta, pairs_.xi[k]);
+        const double ri = p_.radius[i], rj = p_.radius[j];
+        e.elastic += rolling_elastic_energy(pp_coeffs_, ri * rj / (ri + rj), pairs_.roll[k]);
+      }
     }
   for (std::size_t i = 0; i + 1 < wall_contacts_.offset.size(); ++i)
     for (std::uint32_t k = wall_contacts_.offset[i]; k < wall_contacts_.offset[i + 1]; ++k) {
@@ -36,8 +41,10 @@ EnergyReport World::energies() const {
       double dist;
       wall_closest_point(el, wall_state_[el.set], p_.x[i], cp, n, dist);
       const double delta = p_.radius[i] - dist;
-      if (delta > 0.0)
+      if (delta > 0.0) {
         e.elastic += viscous_elastic_energy(wall_state_[el.set].coeffs, delta, wall_contacts_.xi[k]);
+        e.elastic += rolling_elastic_energy(wall_state_[el.set].coeffs, p_.radius[i], wall_contacts_.roll[k]);
+      }
     }
   for (const StepExtension* x : extensions_) e.elastic_extensions += x->elastic_energy(*this);
   return e;

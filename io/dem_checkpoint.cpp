@@ -82,8 +82,8 @@ class FieldWriter {
     } else if constexpr (std::is_same_v<T, Eigen::Matrix3d>) {
       array(name, v.data(), 9, 1);  // column-major, as Eigen stores it
     } else if constexpr (std::is_same_v<T, dem::ContactParams>) {
-      const double p[5] = {v.k_n, v.k_s, v.C_n, v.C_s, v.friction};
-      array(name, p, 5, 1);
+      const double p[7] = {v.k_n, v.k_s, v.C_n, v.C_s, v.friction, v.rolling_friction, v.rolling_damping};
+      array(name, p, 7, 1);
     } else if constexpr (is_vector<T>::value) {
       using E = typename T::value_type;
       if constexpr (std::is_same_v<E, Vec3>) {
@@ -161,8 +161,8 @@ class FieldReader {
       const auto a = array<double>(name, 1, 9);
       std::copy(a.begin(), a.end(), v.data());
     } else if constexpr (std::is_same_v<T, dem::ContactParams>) {
-      const auto a = array<double>(name, 1, 5);
-      v = dem::ContactParams{a[0], a[1], a[2], a[3], a[4]};
+      const auto a = array<double>(name, 1, 7);
+      v = dem::ContactParams{a[0], a[1], a[2], a[3], a[4], a[5], a[6]};
     } else if constexpr (is_vector<T>::value) {
       using E = typename T::value_type;
       const std::optional<std::size_t> n = expected_rows(rows);

@@ -39,6 +39,11 @@ dem::ContactParams contact_or(TableReader& t, const dem::ContactParams& d) {
   p.C_n = t.number_or("C_n", d.C_n, damping);
   p.C_s = t.number_or("C_s", d.C_s, damping);
   p.friction = t.number_or("friction", d.friction, NumberRange::non_negative());
+  // dem/contact_law_rolling.hpp; above 1 the moment could exceed R* f_n (io/scene_dem.cpp)
+  p.rolling_friction = t.number_or(
+      "rolling_friction", d.rolling_friction,
+      NumberRange{0.0, true, 1.0, true, {}}.described_as("a rolling resistance coefficient in [0, 1] (0: none)"));
+  p.rolling_damping = t.number_or("rolling_damping", d.rolling_damping, damping);
   t.finish();
   return p;
 }

@@ -37,6 +37,14 @@ NumberRange damping_fraction() {
       "a fraction of critical damping in [0, 1)");
 }
 
+// μ_r of the rolling resistance (dem/contact_law_rolling.hpp): above 1 the rolling moment could
+// exceed the moment R* f_n of the normal force about the contact's edge, which no physical
+// contact resists.
+NumberRange rolling_friction_range() {
+  return NumberRange{0.0, true, 1.0, true, {}}.described_as(
+      "a rolling resistance coefficient in [0, 1] (0: none)");
+}
+
 dem::ContactParams read_contact(TableReader& t) {
   dem::ContactParams p;
   const NumberRange stiff = NumberRange::positive().described_as("a stiffness > 0 (N/m)");
@@ -45,6 +53,8 @@ dem::ContactParams read_contact(TableReader& t) {
   p.C_n = t.number_or("C_n", 0.0, damping_fraction());
   p.C_s = t.number_or("C_s", 0.0, damping_fraction());
   p.friction = t.number("friction", NumberRange::non_negative());
+  p.rolling_friction = t.number_or("rolling_friction", 0.0, rolling_friction_range());
+  p.rolling_damping = t.number_or("rolling_damping", p.rolling_damping, damping_fraction());
   t.finish();
   return p;
 }

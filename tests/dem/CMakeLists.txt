@@ -14,6 +14,7 @@ add_executable(test_dem
   test_range_balance.cpp
   test_range_chunks.cpp
   test_bonded_law.cpp
+  test_rolling_resistance.cpp
   test_hot_loop_allocations.cpp  # replaces the global operator new of this binary (counting)
 )
 target_link_libraries(test_dem PRIVATE thixodem_dem thixodem_bench_support Catch2::Catch2WithMain thixodem_warnings)

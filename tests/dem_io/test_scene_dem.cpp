@@ -100,6 +100,18 @@ TEST_CASE("a damping fraction of 1 or more is refused") {
   expect_input_error(t, line_of(t, "C_n = 1.0"), "contact.particle.C_n", "[0, 1)");
 }
 
+TEST_CASE("rolling resistance: read from a contact table, refused outside [0, 1] at its line and key") {
+  const std::string ok = replaced(tiny_scene(), "C_n = 0.2", "C_n = 0.2\nrolling_friction = 0.25\nrolling_damping = 0.1");
+  const io::DemScene s = io::parse_dem_scene(ok, kFile);
+  CHECK(s.particle_contact.rolling_friction == 0.25);
+  CHECK(s.particle_contact.rolling_damping == 0.1);
+  CHECK(s.wall_contact.rolling_friction == 0.0);  // default: the paper's contact, none
+  const std::string high = replaced(tiny_scene(), "C_n = 0.2", "C_n = 0.2\nrolling_friction = 1.5");
+  expect_input_error(high, line_of(high, "rolling_friction = 1.5"), "contact.particle.rolling_friction", "[0, 1]");
+  const std::string damp = replaced(tiny_scene(), "C_n = 0.2", "C_n = 0.2\nrolling_damping = 1");
+  expect_input_error(damp, line_of(damp, "rolling_damping = 1"), "contact.particle.rolling_damping", "[0, 1)");
+}
+
 TEST_CASE("an unknown key is reported with a did-you-mean hint") {
   // an optional key misspelt: reported as unknown, at its own line
   const std::string t = replaced(tiny_scene(), "seed = 3", "sede = 3");

@@ -123,9 +123,19 @@ void require_bit_identical(const World& a, const World& b) {
   }
 }
 
+// The scene with rolling resistance on every contact (its stored moments must ride along).
+std::string with_rolling_resistance(std::string s) {
+  for (const char* table : {"[contact.particle]\n", "[contact.wall]\n"}) {
+    const auto at = s.find(table);
+    REQUIRE(at != std::string::npos);
+    s.insert(at + std::string(table).size(), "rolling_friction = 0.3\n");
+  }
+  return s;
+}
+
 // Stopped after `first_steps`, then N more.
-void check_restart_is_bit_identical(int threads, std::uint64_t first_steps = 100) {
-  const std::string text = moving_walls_scene();
+void check_restart_is_bit_identical(int threads, std::uint64_t first_steps = 100, bool rolling = false) {
+  const std::string text = rolling ? with_rolling_resistance(moving_walls_scene()) : moving_walls_scene();
   constexpr std::uint64_t N = 100;
   const auto uninterrupted = build(text, threads);
   uninterrupted->advance(first_steps + N);
@@ -159,6 +169,11 @@ TEST_CASE("a world restored from a checkpoint continues bit-identically on one t
 
 TEST_CASE("a world restored from a checkpoint continues bit-identically on two threads") {
   check_restart_is_bit_identical(2);
+}
+
+TEST_CASE("with rolling resistance: the stored rolling moments are restored, bit-identical on 1 and 2 threads") {
+  check_restart_is_bit_identical(1, 100, true);
+  check_restart_is_bit_identical(2, 100, true);
 }
 
 TEST_CASE("two threads: a checkpoint taken before the second rebuild continues bit-identically") {
