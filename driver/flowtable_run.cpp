@@ -216,7 +216,8 @@ FlowTableRow FlowTableTest::rest_unit() {
   const double rest_s = 60.0 * rest_min_ - sample_.population().t_s;
   if (rest_s < -1e-9) throw std::logic_error("FlowTableTest: the sample is past its test time");
   row.macro = rest_s > 0.0 ? sample_.rest(rest_s) : sample_.reclassify_now();
-  // the lift clears the settled column: the cone's rim rises above its highest particle
+  // at most until the rim clears the settled column (its highest particle top plus a particle
+  // diameter); macro_unit ends it earlier once the rim clears the sample as it stands then
   double top = 0.0;
   const auto& p = w.particles();
   for (std::size_t i = 0; i < p.size(); ++i) top = std::max(top, p.x[i].z() + p.radius[i]);
@@ -275,6 +276,16 @@ FlowTableRow FlowTableTest::macro_unit() {
   row.cone_lift_m = w.wall_state(walls_.cone).offset.z();
   row.table_z_m = w.wall_state(walls_.table).offset.z();
 
+  if (p_.phase == FlowPhase::lift && !(scene_.cone.lift_height_m > 0.0)) {
+    // The lift ends once the rim clears the sample as it stands now (its highest particle top
+    // plus a particle diameter): the settled column falls out of the cone as it rises, and
+    // lifting an empty cone on to the settled column's height changes nothing but the cost.
+    double top = 0.0;
+    const auto& p = w.particles();
+    for (std::size_t i = 0; i < p.size(); ++i) top = std::max(top, p.x[i].z() + p.radius[i]);
+    if (row.cone_lift_m > top + 2.0 * scene_.sample.r_max_m && row.cone_lift_m < p_.lift_height_m)
+      p_.lift_height_m = row.cone_lift_m;
+  }
   const double end_of_motion = drops_end_s();
   p_.phase = t < lift_duration_s() - 1e-12 ? FlowPhase::lift
              : t < end_of_motion - 1e-12   ? FlowPhase::drops

@@ -26,6 +26,7 @@ std::string num(double x) {
   return b;
 }
 
+// The settling's law (settling_law: rolling resistance off), so not its rolling keys.
 std::string contact_text(const dem::ContactParams& p) {
   return num(p.k_n) + " " + num(p.k_s) + " " + num(p.C_n) + " " + num(p.C_s) + " " + num(p.friction);
 }
@@ -75,6 +76,11 @@ fs::path settle_cache_dir(const io::SettleSpec& spec) {
   if (const char* d = std::getenv("XDG_CACHE_HOME"); d && *d) return fs::path(d) / "thixodem";
   if (const char* d = std::getenv("HOME"); d && *d) return fs::path(d) / ".cache" / "thixodem";
   return fs::path(".thixodem-cache");
+}
+
+dem::ContactParams settling_law(dem::ContactParams p) {
+  p.rolling_friction = 0.0;
+  return p;
 }
 
 std::string settle_cache_key(const io::CoupledScene& s, int threads) {
@@ -172,14 +178,19 @@ CachedSettle settle_with_cache(dem::World& world, const io::CoupledScene& scene,
                                const std::function<void(const std::string&)>& log,
                                const std::function<void(double, double, double)>& progress) {
   const io::SettleSpec& spec = scene.settle;
-  if (!spec.wall_contact && !spec.dt_safety) return settle_or_load(world, scene, log, progress);
+  const dem::ContactParams test_particle = world.particle_params(), test_wall = world.wall_params();
+  const bool rolling = test_particle.rolling_friction > 0.0 || test_wall.rolling_friction > 0.0 ||
+                       (spec.wall_contact && spec.wall_contact->rolling_friction > 0.0);
+  if (!spec.wall_contact && !spec.dt_safety && !rolling) return settle_or_load(world, scene, log, progress);
   // The settling's own shortcuts, then the test's: the same packing for tests that differ only
   // in their wall stiffness or time step (a cached packing was settled with these, and restoring
-  // it brings them back, so the test's are set after either way).
-  const dem::ContactParams test_particle = world.particle_params(), test_wall = world.wall_params();
+  // it brings them back, so the test's are set after either way). The settling never has
+  // rolling resistance (settling_law): a packing at rest without it stays at rest with it (the
+  // rolling springs start from zero and only resist), so scenes that differ only in their
+  // rolling resistance — the points of a calibration — share one settled packing.
   const double test_safety = world.dt_safety();
   world.set_dt_safety(spec.dt_safety.value_or(test_safety));
-  world.set_contact_params(test_particle, spec.wall_contact.value_or(test_wall));
+  world.set_contact_params(settling_law(test_particle), settling_law(spec.wall_contact.value_or(test_wall)));
   CachedSettle out = settle_or_load(world, scene, log, progress);
   world.set_dt_safety(test_safety);
   world.set_contact_params(test_particle, test_wall);

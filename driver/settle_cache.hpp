@@ -32,6 +32,8 @@
 namespace thixodem::driver {
 
 std::filesystem::path settle_cache_dir(const io::SettleSpec& spec);
+// The law a sample settles with: the scene's without rolling resistance (settle_with_cache).
+dem::ContactParams settling_law(dem::ContactParams p);
 // The key text of a scene's settled sample on `threads` threads.
 std::string settle_cache_key(const io::CoupledScene& scene, int threads);
 std::filesystem::path settle_cache_file(const io::CoupledScene& scene, int threads);
@@ -46,7 +48,8 @@ struct CachedSettle {
 // cache when it holds this key, otherwise by settling (driver/settle.hpp) and storing the
 // result. `log` gets one line per event (cache hit, miss, write, waiting for a lock). Where the
 // scene's [settle] gives its own wall law or dt_safety, the settling (and the key) use them and
-// the world has the test's again on return.
+// the world has the test's again on return. The settling never has rolling resistance
+// (settling_law); the world has the scene's again on return.
 CachedSettle settle_with_cache(dem::World& world, const io::CoupledScene& scene,
                                const std::function<void(const std::string&)>& log = {},
                                const std::function<void(double, double, double)>& progress = {});

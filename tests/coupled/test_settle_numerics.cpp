@@ -107,6 +107,43 @@ TEST_CASE("settle numerics: tests that differ only in their walls share one sett
   std::filesystem::remove_all(dir);
 }
 
+TEST_CASE("settle numerics: scenes that differ only in rolling resistance share one packing settled without it") {
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("thixodem-settle-rolling-" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  auto with_rolling = [&](const std::string& mu_r) {
+    std::string t = scene_text(dir.string(), 2e4, "");
+    t += "[contact.particle]\nrolling_friction = " + mu_r + "\n";
+    return t;
+  };
+  const io::CoupledScene none = io::parse_coupled_scene(scene_text(dir.string(), 2e4, ""), "none.toml");
+  const io::CoupledScene low = io::parse_coupled_scene(with_rolling("0.1"), "low.toml");
+  std::string t_high = with_rolling("0.4");
+  t_high.replace(t_high.find("[contact.wall]\n"), 15, "[contact.wall]\nrolling_friction = 0.2\n");
+  const io::CoupledScene high = io::parse_coupled_scene(t_high, "high.toml");
+  CHECK(low.particle_contact.rolling_friction == 0.1);
+  CHECK(high.wall_contact.rolling_friction == 0.2);
+  CHECK(driver::settle_cache_key(none, 1) == driver::settle_cache_key(low, 1));
+  CHECK(driver::settle_cache_key(low, 1) == driver::settle_cache_key(high, 1));
+  const Settled a = settle_scene(low);
+  CHECK_FALSE(a.cached.from_cache);
+  const Settled b = settle_scene(high);
+  CHECK(b.cached.from_cache);
+  const Settled c = settle_scene(none);
+  CHECK(c.cached.from_cache);
+  for (std::size_t i = 0; i < a.world->particles().size(); ++i) {
+    REQUIRE(a.world->particles().x[i] == b.world->particles().x[i]);
+    REQUIRE(a.world->particles().x[i] == c.world->particles().x[i]);
+  }
+  // each world has its own scene's law again after the settling
+  CHECK(a.world->particle_params().rolling_friction == 0.1);
+  CHECK(a.world->wall_params().rolling_friction == 0.0);
+  CHECK(b.world->particle_params().rolling_friction == 0.4);
+  CHECK(b.world->wall_params().rolling_friction == 0.2);
+  CHECK(c.world->particle_params().rolling_friction == 0.0);
+  std::filesystem::remove_all(dir);
+}
+
 TEST_CASE("settle numerics bad input: the settling's dt_safety and wall law are checked like the test's") {
   auto error_for = [](const std::string& extra) -> io::InputError {
     try {
