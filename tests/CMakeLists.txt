@@ -11,6 +11,7 @@ add_subdirectory(dem_io)
 add_subdirectory(coupled)
 add_subdirectory(calibration)
 add_subdirectory(reliability)
+add_subdirectory(validation)
 
 # Module boundaries: kinetics and dem never include each other; only coupling sees both; the
 # DEM engine core (the contact pass, the world) includes no bond or clump header.
