@@ -427,9 +427,11 @@ def kinetics_indicators(thixodem, reading, rests):
                     "--units", units, "--json"]
             rest, _ = run_json(base + ["--tstar-s", "0", "--shear-rate", "0"])
             after, _ = run_json(base + ["--tstar-s", f"{tstar:g}", "--shear-rate", f"{gamma:.6g}"])
+            still, _ = run_json(base + ["--tstar-s", f"{tstar:g}", "--shear-rate", "0"])
             xf_after = after["ode_refloc"] if shear == "refloc" else after["eq12_exact"]
             rows.append({"series": series, "t0_min": t0, "x_f": rest["x_f"], "x_h": rest["x_h"],
-                         "k_nt": rest["k_nt"], "x_f_after": xf_after, "clamped": rest["clamped"] or after["clamped"]})
+                         "k_nt": rest["k_nt"], "x_f_after": xf_after, "x_f_still": still["ode_refloc"],
+                         "clamped": rest["clamped"] or after["clamped"] or still["clamped"]})
     return {"reading": reading, "shear_rate_per_s": gamma, "tstar_s": tstar, "rows": rows}
 
 
@@ -442,8 +444,9 @@ def kinetics_indicator_checks(ind):
     at10 = {r["series"]: r["k_nt"] for r in rows if abs(r["t0_min"] - 10) < 1e-9}
     if len(at10) == 3:
         out.append(("k_nt at 10 min: series 1 > 2 > 3", at10[1] > at10[2] > at10[3]))
-    out.append(("the loop's shearing lowers x_f (structure broken: down below up)",
-                all(r["x_f_after"] < r["x_f"] for r in rows)))
+    out.append(("the loop's shearing leaves less flocculated structure than the same time at rest "
+                "(the down curve's sample weaker than the up curve's)",
+                all(r["x_f_after"] < r["x_f_still"] for r in rows)))
     return out
 
 
@@ -509,7 +512,7 @@ def save(fig, path):
 # ---- the report ------------------------------------------------------------------------------------
 def md_table(header, rows):
     out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    out += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
+    out += ["| " + " | ".join(str(c).replace("|", "\\|") for c in r) + " |" for r in rows]
     return "\n".join(out)
 
 
@@ -533,6 +536,13 @@ def e2(x):
 
 def g(x, p=4):
     return "–" if x is None else f"{x:.{p}g}"
+
+
+def scene_windows(cfg):
+    """The viscometer scenes' own max_window_s, as text ("3" or "3, 4")."""
+    w = [_toml_loads(open(os.path.join(ROOT, cfg["visc_scene"][s]), encoding="utf-8").read())
+         .get("protocol", {}).get("steady", {}).get("max_window_s", 4) for s in SERIES]
+    return ", ".join(f"{x:g}" for x in dict.fromkeys(w))
 
 
 def params_table(params):
@@ -570,7 +580,7 @@ def write_report(a, cfg, runs, results, report_dir, wall_s, started):
     L.append(f"- viscometer: {', '.join(cfg['visc_scene'][s] for s in SERIES)}, {vr}, readings in the DEM: "
              f"{', '.join(a.readings) or 'none'}"
              + (f"; **reduced**: each level's DEM window capped at `[protocol.steady] max_window_s = "
-                f"{a.max_window_s:g}` s (the scenes: 3 s)" if a.max_window_s else "") + ";")
+                f"{a.max_window_s:g}` s (the scenes: {scene_windows(cfg)} s)" if a.max_window_s else "") + ";")
     if results["kin_only"]:
         L.append(f"- kinetics only (no DEM): {', '.join(k['reading'] for k in results['kin_only'])};")
     L.append("- `thixodem verify eq12 --json`; `thixodem bench kinetics --json "
@@ -601,9 +611,10 @@ def write_report(a, cfg, runs, results, report_dir, wall_s, started):
     L.append("\nTable 1's orderings on the simulated means:\n")
     L += [f"- {t['trend']}: **{t['status']}** ({', '.join(g(v) for v in t['values'])} mm)" for t in ft_trends]
     L.append("\n### Parameters of the flow-table runs and their sources\n")
-    L.append("Every key of the scenes as run (before the report's own `seed`, `threads`, `name`), the "
-             "source as the scene's comment says it (a `calibrated by` line is the calibration's); keys "
-             "not listed take their series' defaults (Tables 2–4, docs/COUPLING.md §6 and §8.4).\n")
+    L.append("Every key of the scenes as run (the first seed's; the report's own settings are marked "
+             "`validation/report.py: …`), the source as the scene's comment says it (a `calibrated by` "
+             "line is the calibration's); keys not listed take their series' defaults (Tables 2–4, "
+             "docs/COUPLING.md §6 and §8.4).\n")
     L.append(params_table(results["flow_params"]))
 
     # ---- viscometer
@@ -640,17 +651,21 @@ def write_report(a, cfg, runs, results, report_dir, wall_s, started):
         L.append("")
     L.append("### Parameters of the viscometer runs and their sources\n")
     L.append("As for the flow table; the readings (`units`, `shear_model`) and the window cap of this "
-             "configuration are set on top of these (section 0).\n")
+             "configuration are marked in the scenes as run (`validation/report.py: ...`); the table shows "
+             "the first reading's.\n")
     L.append(params_table(results["visc_params"]) + "\n")
     for ind in results["kin_only"]:
         L.append(f"### Reading {ind['reading']}: the kinetics alone (not run in the DEM)\n")
-        L.append(f"The rest state at each test time and x_f after the loop's {ind['tstar_s']:g} s of shear at "
-                 f"its mean 2ω = {ind['shear_rate_per_s']:.3f} 1/s (`thixodem kinetics point`). These are "
+        L.append(f"The rest state at each test time, x_f after the loop's {ind['tstar_s']:g} s of shear at "
+                 f"its mean 2ω = {ind['shear_rate_per_s']:.3f} 1/s and x_f after as long at rest "
+                 f"(`thixodem kinetics point`; {'population ODE with reflocculation' if ind['reading'].endswith('refloc') else 'Eq 12 exact'}). These are "
                  "indicators of the structure the DEM would see, not the torque trends: the trends above "
                  "are marked for this reading only when its DEM runs are in the configuration.\n")
-        L.append(md_table(["series", "t0 (min)", "x_h", "x_f (rest)", "k_nt (N/m)", "x_f after the loop", "clamped"],
+        L.append(md_table(["series", "t0 (min)", "x_h", "x_f at t0", "k_nt at t0 (N/m)", "x_f after the loop",
+                           "x_f after as long at rest", "a clamp acted"],
                           [[r["series"], f"{r['t0_min']:g}", f"{r['x_h']:.4f}", f"{r['x_f']:.4f}", f"{r['k_nt']:.1f}",
-                            f"{r['x_f_after']:.4f}", "yes" if r["clamped"] else "no"] for r in ind["rows"]]))
+                            f"{r['x_f_after']:.4f}", f"{r['x_f_still']:.4f}", "yes" if r["clamped"] else "no"]
+                           for r in ind["rows"]]))
         L.append("")
         L += [f"- {name}: {'holds' if ok else 'does not hold'}" for name, ok in kinetics_indicator_checks(ind)]
         L.append("")
@@ -733,7 +748,8 @@ def write_report(a, cfg, runs, results, report_dir, wall_s, started):
             for m in t["methods"] if not m["met"]]
     if a.max_window_s:
         dev.append(f"Reduced for time in this configuration: each viscometer level's DEM window is at most "
-                   f"{a.max_window_s:g} s (the scenes: 3 s), so slow levels end unsteady sooner (below).")
+                   f"{a.max_window_s:g} s (the scenes: {scene_windows(cfg)} s), so slow levels end unsteady "
+                   "sooner and their torque is the mean of a shorter transient (the window bias below).")
     L += [f"- {d}" for d in dev] or ["- none"]
     L.append("\n### Modelling causes (docs/COUPLING.md §7–§8, bench/RESULTS.md)\n")
     kw = sorted({p["values"][s] for p in results["flow_params"] + results["visc_params"]
@@ -877,8 +893,13 @@ def main(argv):
     ft_rows = ra.flow_table_rows(flow)
 
     def params(kind):
-        return ra.merge_parameters({r.meta["series"]: ra.scene_parameters(
-            open(os.path.join(ROOT, r.src), encoding="utf-8").read()) for r in runs if r.kind == kind})
+        """The scenes as run, the first run of each series (its scene's own seed, the first
+        reading): the report's own settings appear as marked lines."""
+        first = {}
+        for r in runs:
+            if r.kind == kind:
+                first.setdefault(r.meta["series"], r)
+        return ra.merge_parameters({s: ra.scene_parameters(r.text) for s, r in first.items()})
 
     results = {"flow_rows": ft_rows, "flow_trends": ra.flow_table_trends(ft_rows), "visc": visc, "trends": trends,
                "combined": ra.combine_readings(trends), "eq12": eq12, "bench": bench, "kin_only": kin_only,

@@ -208,38 +208,67 @@ def _split_comment(rest):
     return rest.strip(), ""
 
 
+def _continues(block_text, comment):
+    """Whether a key's comment continues the sentence of the comment block above it: the scenes
+    wrap one sentence over a table header and its first keys ("...; assumed:" / "2e3 N/m as ...
+    its effect" / "on the spread is measured ..."): the block ends in ':', ',' or ';', or in a
+    word no sentence ends on (_OPEN_WORDS). A calibration's mark always starts its own."""
+    if comment.startswith("calibrated by"):
+        return False
+    t = block_text.rstrip()
+    words = t.split()
+    return t.endswith((":", ",", ";")) or (bool(words) and words[-1] in _OPEN_WORDS)
+
+
+# words a wrapped comment line of the scenes ends on mid-sentence ("which keeps the", "its effect")
+_OPEN_WORDS = {"the", "a", "an", "of", "to", "and", "or", "its", "which", "with", "on", "in", "for", "by",
+               "from", "effect", "as", "at", "that", "is", "are"}
+
+
 def scene_parameters(text):
-    """Every `key = value` of a scene with its source comment: the line's own trailing comment,
-    continued by the comment-only lines under it that are indented past column 0; a key
-    without one takes its table header's comment. Returns [{key, value, source, calibrated}],
-    key dotted with its table ("contact.particle.friction")."""
+    """Every `key = value` of a scene with its source comment. A comment block is a comment and
+    the comment-only lines under it (indented past column 0), joined with the comments of the
+    next keys while they continue its sentence (_continues); every key of a block gets the
+    block's text; a key without a comment takes its table header's block. Returns [{key, value,
+    source, calibrated}], key dotted with its table ("contact.particle.friction")."""
     out = []
-    table, table_comment = "", ""
-    last = None
+    table, header_block, block = "", None, None
     for line in text.splitlines():
         m = _HEADER.match(line)
         if m:
             table = m.group(1)
-            table_comment = (m.group(2) or "").lstrip("#").strip()
-            last = None
+            hc = (m.group(2) or "").lstrip("#").strip()
+            header_block = block = {"text": hc, "entries": [], "table": table} if hc else None
             continue
         if line.strip().startswith("#"):
-            # a continuation of the previous key's comment (indented), else a free comment
-            if last is not None and line[:1].isspace():
-                last["source"] = (last["source"] + " " + line.strip().lstrip("#").strip()).strip()
+            if block is not None and line[:1].isspace():
+                block["text"] = (block["text"] + " " + line.strip().lstrip("#").strip()).strip()
             else:
-                last = None
+                block = None
             continue
         m = _KEY.match(line)
         if not m:
-            last = None
+            block = None
             continue
         value, comment = _split_comment(m.group(2))
-        entry = {"key": f"{table}.{m.group(1)}" if table else m.group(1), "value": value,
-                 "source": comment or (f"[{table}]: {table_comment}" if table_comment else ""),
-                 "calibrated": comment.startswith("calibrated by")}
+        entry = {"key": f"{table}.{m.group(1)}" if table else m.group(1), "value": value, "source": "",
+                 "calibrated": comment.startswith("calibrated by"), "_default": header_block}
+        if comment:
+            if block is not None and _continues(block["text"], comment):
+                block["text"] += " " + comment
+            else:
+                block = {"text": comment, "entries": []}
+            block["entries"].append(entry)
+            entry["_block"] = block
+        else:
+            block = None
         out.append(entry)
-        last = entry if comment else None
+    for e in out:
+        b, d = e.pop("_block", None), e.pop("_default")
+        if b is not None:
+            e["source"] = b["text"]
+        elif d is not None:
+            e["source"] = f"[{d['table']}]: {d['text']}"
     return out
 
 

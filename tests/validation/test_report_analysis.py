@@ -129,6 +129,10 @@ friction = 0.3              # calibrated by thixodem calibrate 2026-12-21 (c.tom
 C_n = 0.3
 [dem]
 density_scale = 1           # no inertia scaling
+[contact.wall]              # Table 3 gives 2e6 N/m; assumed:
+k_n_N_per_m = 2e3           # 2e3 N/m, which keeps the
+k_s_N_per_m = 2e3           # wall overlaps small
+friction = 0.4              # Table 3
 """
 
 
@@ -145,6 +149,11 @@ class Scenes(unittest.TestCase):
         self.assertTrue(f["source"].endswith("Table 3 second line of its comment"))
         self.assertEqual(p["contact.particle.C_n"]["source"], "[contact.particle]: Table 3 (N/m)")
         self.assertEqual(p["dem.density_scale"]["source"], "no inertia scaling")
+        # one sentence wrapped over a header and two keys is the source of both keys
+        whole = "Table 3 gives 2e6 N/m; assumed: 2e3 N/m, which keeps the wall overlaps small"
+        self.assertEqual(p["contact.wall.k_n_N_per_m"]["source"], whole)
+        self.assertEqual(p["contact.wall.k_s_N_per_m"]["source"], whole)
+        self.assertEqual(p["contact.wall.friction"]["source"], "Table 3")
         m = ra.merge_parameters({1: ra.scene_parameters(SCENE), 2: ra.scene_parameters(SCENE.replace("1200", "900"))})
         row = [r for r in m if r["key"] == "contact.particle.k_n_N_per_m"][0]
         self.assertEqual(row["values"], {1: "1200", 2: "900"})
