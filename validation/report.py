@@ -38,6 +38,7 @@ sys.path.insert(0, HERE)
 import report_analysis as ra  # noqa: E402
 
 PY = "/usr/bin/python3"
+PDEATHSIG = ["setpriv", "--pdeathsig", "TERM"] if shutil.which("setpriv") else []
 SERIES = (1, 2, 3)
 
 # ---- configurations ------------------------------------------------------------------------------
@@ -296,26 +297,23 @@ class Runner:
         rec["wall_s_before"] = (prev or {}).get("wall_s_total", 0.0)
         self.write_record(d, rec)
         run.status, run.started = "running", time.monotonic()
+        # the command writes its log itself (no pipe through this process: a run outlives a
+        # stalled or killed reader without SIGPIPE); progress_line reads the log's tail
         with open(os.path.join(d, "log.txt"), "a") as log:
             log.write(f"$ {' '.join(cmd)}\n")
             log.flush()
-            p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                                 cwd=ROOT, start_new_session=True)
+            # a session of its own (a Ctrl-C reaches it once, through stop()), and SIGTERM when
+            # this process dies without passing a signal on (kill -9: util-linux setpriv's
+            # parent-death signal, which exec keeps): no orphan keeps holding the folder
+            p = subprocess.Popen(PDEATHSIG + cmd, stdout=log, stderr=subprocess.STDOUT, cwd=ROOT,
+                                 start_new_session=True)
             with self.lock:
                 self.procs[run.id] = p
-            for line in p.stdout:
-                log.write(line)
-                m = re.search(r"\[(\d+)/(\d+) levels", line)
-                if m:
-                    run.progress = f"level {m.group(1)}/{m.group(2)}"
-                m = re.search(r"rest ([0-9.]+) min", line)
-                if run.kind == "flow-table" and m:
-                    run.progress = f"rest {m.group(1)} min"
             rc = p.wait()
         with self.lock:
             self.procs.pop(run.id, None)
-        run.wall_s = time.monotonic() - run.started
-        rec["wall_s_total"] = rec["wall_s_before"] + run.wall_s
+        rec["wall_s_total"] = rec["wall_s_before"] + time.monotonic() - run.started
+        run.wall_s = rec["wall_s_total"]  # a continued run: its earlier invocations' time included
         rec["exit_status"] = run.exit_status = rc
         if rc == 0 and os.path.exists(os.path.join(d, "summary.json")):
             rec["status"], run.status = "done", "done"
@@ -361,7 +359,27 @@ class Runner:
     def event(self, msg):
         print(f"[report {fmt_s(time.monotonic() - self.t0)}] {msg}", file=sys.stderr, flush=True)
 
+    @staticmethod
+    def log_progress(run):
+        """The run's last progress mark in its log: the viscometer's "[k/N levels", the flow
+        table's "rest T min"."""
+        try:
+            with open(os.path.join(run.dir, "log.txt"), "rb") as f:
+                f.seek(0, os.SEEK_END)
+                f.seek(max(0, f.tell() - 4096))
+                tail = f.read().decode("utf-8", "replace")
+        except OSError:
+            return ""
+        m = re.findall(r"\[(\d+)/(\d+) levels", tail)
+        if m:
+            return f"level {m[-1][0]}/{m[-1][1]}"
+        m = re.findall(r"^rest ([0-9.]+) min, (\w+) t = ([0-9.e+-]+) s", tail, re.M)
+        return f"rest {m[-1][0]} min, {m[-1][1]} {float(m[-1][2]):.2f} s" if m else ""
+
     def progress_line(self):
+        for r in self.runs:
+            if r.status == "running":
+                r.progress = self.log_progress(r)
         n = len(self.runs)
         fin = sum(r.status in ("done", "kept", "failed") for r in self.runs)
         running = ", ".join(f"{r.id} {r.progress}".strip() for r in self.runs if r.status == "running")
@@ -587,8 +605,34 @@ def write_report(a, cfg, runs, results, report_dir, wall_s, started):
              + " ".join(cfg["bench"]) + "`.")
     L.append("\nEvery run's folder (scene as run, `run.json`, log, outputs) is under "
              f"`{shown_path(a.work)}/`. Runs and their wall clock:\n")
-    L.append(md_table(["run", "scene", "status", "wall", "estimate (core-s)"],
+    L.append(md_table(["run", "scene", "status", "wall (all its invocations)", "estimate (core-s)"],
                       [[r.id, r.src, r.status, fmt_s(r.wall_s), f"{r.est_core_s:.0f}"] for r in runs]))
+
+    # ---- summary: the issue's two targets, decided from the sections below
+    L.append("\n## Summary\n")
+    judged = [r for r in ft_rows if r.get("table1_mm") is not None]
+    met = [r for r in judged if r["within_target"]]
+    L.append(f"- **Flow diameters within ±{100 * ra.TARGET_REL:.0f} % of Table 1** (mean over {a.seeds} seed(s)): "
+             f"{len(met)} of {len(judged)} (series, test time)"
+             + (f"; every seed within it: {sum(1 for r in judged if r['all_seeds_within_target'])} of {len(judged)}"
+                if a.seeds > 1 else "; one seed per test: the noise is not measured (`--seeds`)") + ".")
+    unresolved = [r for r in judged if r.get("target_resolved") is False]
+    if unresolved:
+        L.append(f"- The seeds scatter by more than half the ±5 % band in {len(unresolved)} of {len(judged)} cases "
+                 "(section 1): there the target is inside the noise.")
+    calibrated = [p["key"] for p in results["flow_params"] if any(
+        "calibrated by" in src for src in p["sources"].values())]
+    L.append("- Flow-table scenes: " + (f"keys set by `thixodem calibrate`: {', '.join(f'`{k}`' for k in calibrated)}."
+                                        if calibrated else "no key is marked `calibrated by thixodem calibrate`."))
+    comb = results["combined"]
+    repro = [c for c in comb if c["overall"] == ra.REPRODUCED]
+    L.append(f"- **The paper's viscometer trends reproduced under at least one reading**: {len(repro)} of {len(comb)}"
+             + (": " + "; ".join(f"{c['trend']} ({', '.join(c['reproduced_under'])})" for c in repro) if repro else "")
+             + f" (readings run in the DEM: {', '.join(visc) or 'none'}).")
+    ftr = [t for t in ft_trends if t["status"] != ra.NOT_RUN]
+    L.append(f"- Table 1's orderings reproduced by the simulated means: "
+             f"{sum(1 for t in ftr if t['status'] == ra.REPRODUCED)} of {len(ftr)}.")
+    L.append(f"- Eq 12 verification: {'pass' if results['eq12']['pass'] else 'FAIL'}.")
 
     # ---- Table 1
     L.append("\n## 1. Flow table against Table 1\n")
@@ -670,7 +714,6 @@ def write_report(a, cfg, runs, results, report_dir, wall_s, started):
         L += [f"- {name}: {'holds' if ok else 'does not hold'}" for name, ok in kinetics_indicator_checks(ind)]
         L.append("")
     L.append("### The paper's trends, over the readings run\n")
-    comb = results["combined"]
     L.append(md_table(["trend (paper §3.3, Fig. 10)"] + list(visc) + ["reproduced under"],
                       [[c["trend"]] + [c["by_reading"][r] for r in visc] +
                        [", ".join(c["reproduced_under"]) or "**none**"] for c in comb]))

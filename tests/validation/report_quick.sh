@@ -21,7 +21,7 @@ fail() { echo "FAIL: $*"; echo "--- stderr:"; cat "$T/err" || true; exit 1; }
   --report-dir "$T/out" --jobs 2 --threads 1 --progress-s 5 2> "$T/err" || fail "report.py exit $?"
 R=$T/out/REPORT.md
 [ -s "$R" ] || fail "no REPORT.md"
-for s in "^\*\*Run time: " "^## 1. Flow table against Table 1" "^### Parameters of the flow-table runs" \
+for s in "^\*\*Run time: " "^## Summary" "^## 1. Flow table against Table 1" "^### Parameters of the flow-table runs" \
          "^## 2. Viscometer loops" "^### Reading si/refloc" "^### Reading paper-table/refloc: the kinetics alone" \
          "^### The paper's trends, over the readings run" "^## 3. Eq 12 verification" \
          "^## 4. Kinetics work" "^## 5. Known deviations" "^### Modelling causes" \
