@@ -56,7 +56,8 @@ CONFIGS = {
         "seeds": 2,
         "seed_step": 2,  # the small cone's fill jams at seeds 2 and 4 (exit 2): 3, 5, 7, ...
         "readings": ["si/refloc", "paper-table/refloc"],
-        "max_window_s": None,
+        "max_window_s": 0.08,  # the scene's 0.15 s halved: the machinery, in half the time
+        "flow_overrides": [("spread", "max_s", "0.3", "quick: half the scene's spread time")],
         "bench": ["--rtols", "1e-6,1e-8", "--min-seconds", "0.002", "--no-gsl"],
     },
     "default": {
@@ -195,6 +196,8 @@ def build_plan(cfg, a):
         base = open(os.path.join(ROOT, src), encoding="utf-8").read()
         if cfg["set_series"]:
             base = set_scene_value(base, "", "series", str(series), "this mortar")
+        for table, key, value, note in cfg.get("flow_overrides", []):
+            base = set_scene_value(base, table, key, value, note)
         seed0 = int(_toml_loads(base).get("seed", 1))
         for k in range(a.seeds):
             text, seed = base, seed0 + k * cfg.get("seed_step", 1)
@@ -592,7 +595,9 @@ def write_report(a, cfg, runs, results, report_dir, wall_s, started):
                  "paper's. It checks that the report is produced.\n")
     L.append(f"- flow table: {', '.join(cfg['flow_scene'][s] for s in SERIES)}"
              f"{' (series set per mortar)' if cfg['set_series'] else ''}, the scenes' test times, "
-             f"{a.seeds} seed(s) each (the scene's seed and the next ones);")
+             f"{a.seeds} seed(s) each (the scene's seed and the next ones)"
+             + "".join(f"; **reduced**: `[{t}] {k} = {v}` ({n})" for t, k, v, n in cfg.get("flow_overrides", []))
+             + ";")
     vr = "the scenes' test times (the paper's)" if not cfg["visc_rest"] else \
         "test times " + "; ".join(f"series {s}: {toml_list(cfg['visc_rest'][s])} min" for s in SERIES)
     L.append(f"- viscometer: {', '.join(cfg['visc_scene'][s] for s in SERIES)}, {vr}, readings in the DEM: "
