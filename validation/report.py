@@ -312,6 +312,8 @@ class Runner:
                                  start_new_session=True)
             with self.lock:
                 self.procs[run.id] = p
+                if self.stopping:  # the signal came between the check above and the start
+                    p.send_signal(signal.SIGTERM)
             rc = p.wait()
         with self.lock:
             self.procs.pop(run.id, None)
@@ -559,6 +561,12 @@ def g(x, p=4):
     return "–" if x is None else f"{x:.{p}g}"
 
 
+def scene_list(by_series):
+    """The scenes of the three series as text: one name when they share it."""
+    names = list(dict.fromkeys(by_series[s] for s in SERIES))
+    return f"`{names[0]}` for every series" if len(names) == 1 else ", ".join(f"`{n}`" for n in names)
+
+
 def scene_windows(cfg):
     """The viscometer scenes' own max_window_s, as text ("3" or "3, 4")."""
     w = [_toml_loads(open(os.path.join(ROOT, cfg["visc_scene"][s]), encoding="utf-8").read())
@@ -593,14 +601,15 @@ def write_report(a, cfg, runs, results, report_dir, wall_s, started):
         L.append("> **Not a validation**: the quick configuration runs 300-particle example scenes in a "
                  "half-size cone and a 40 mm beaker; its diameters and torques are not comparable with the "
                  "paper's. It checks that the report is produced.\n")
-    L.append(f"- flow table: {', '.join(cfg['flow_scene'][s] for s in SERIES)}"
+    seeds = sorted({r.meta["seed"] for r in runs if r.kind == "flow-table"})
+    L.append(f"- flow table: {scene_list(cfg['flow_scene'])}"
              f"{' (series set per mortar)' if cfg['set_series'] else ''}, the scenes' test times, "
-             f"{a.seeds} seed(s) each (the scene's seed and the next ones)"
+             f"{a.seeds} seed(s) each ({', '.join(map(str, seeds))}: the scene's own first)"
              + "".join(f"; **reduced**: `[{t}] {k} = {v}` ({n})" for t, k, v, n in cfg.get("flow_overrides", []))
              + ";")
     vr = "the scenes' test times (the paper's)" if not cfg["visc_rest"] else \
         "test times " + "; ".join(f"series {s}: {toml_list(cfg['visc_rest'][s])} min" for s in SERIES)
-    L.append(f"- viscometer: {', '.join(cfg['visc_scene'][s] for s in SERIES)}, {vr}, readings in the DEM: "
+    L.append(f"- viscometer: {scene_list(cfg['visc_scene'])}, {vr}, readings in the DEM: "
              f"{', '.join(a.readings) or 'none'}"
              + (f"; **reduced**: each level's DEM window capped at `[protocol.steady] max_window_s = "
                 f"{a.max_window_s:g}` s (the scenes: {scene_windows(cfg)} s)" if a.max_window_s else "") + ";")
@@ -686,7 +695,8 @@ def write_report(a, cfg, runs, results, report_dir, wall_s, started):
                 row = [f"{rpm:g}", dirn]
                 for l in loops:
                     lv = next((x for x in l["levels"] if x["rpm"] == rpm and x["direction"] == dirn), None)
-                    row.append("–" if lv is None else f"{lv['torque_Nm'] * 1e6:.0f} ± {lv['torque_std_Nm'] * 1e6:.0f}"
+                    row.append("–" if lv is None else
+                               f"{lv['torque_Nm'] * 1e6:.0f} ± {lv['torque_std_Nm'] * 1e6:.0f}"
                                + ("" if lv["steady"] else " *"))
                 rows.append(row)
             rows.append(["A_u − A_d", "µN·m·rpm"] + [f"{l['loop_area_Nm_rpm'] * 1e6:.0f}" for l in loops])
@@ -705,9 +715,10 @@ def write_report(a, cfg, runs, results, report_dir, wall_s, started):
     L.append(params_table(results["visc_params"]) + "\n")
     for ind in results["kin_only"]:
         L.append(f"### Reading {ind['reading']}: the kinetics alone (not run in the DEM)\n")
+        model = "population ODE with reflocculation" if ind["reading"].endswith("refloc") else "Eq 12 exact"
         L.append(f"The rest state at each test time, x_f after the loop's {ind['tstar_s']:g} s of shear at "
                  f"its mean 2ω = {ind['shear_rate_per_s']:.3f} 1/s and x_f after as long at rest "
-                 f"(`thixodem kinetics point`; {'population ODE with reflocculation' if ind['reading'].endswith('refloc') else 'Eq 12 exact'}). These are "
+                 f"(`thixodem kinetics point`; {model}). These are "
                  "indicators of the structure the DEM would see, not the torque trends: the trends above "
                  "are marked for this reading only when its DEM runs are in the configuration.\n")
         L.append(md_table(["series", "t0 (min)", "x_h", "x_f at t0", "k_nt at t0 (N/m)", "x_f after the loop",
@@ -737,8 +748,9 @@ def write_report(a, cfg, runs, results, report_dir, wall_s, started):
         for k in ("quadrature_vs_exact", "cvode_vs_exact", "quadrature_vs_cvode", "printed_vs_exact",
                   "initial_condition_exact", "initial_condition_printed"):
             x = rd[k]
-            rows.append([rd["units"], k.replace("_", " "), f"{x['value']:.3e}",
-                         f"series {x['series']}, t0 {x['t0_min']:g} min, t* {x['tstar_s']:g} s, γ̇ {x['shear_rate_per_s']:g} 1/s"])
+            where = (f"series {x['series']}, t0 {x['t0_min']:g} min, t* {x['tstar_s']:g} s, "
+                     f"γ̇ {x['shear_rate_per_s']:g} 1/s")
+            rows.append([rd["units"], k.replace("_", " "), f"{x['value']:.3e}", where])
     L.append(md_table(["reading", "max deviation", "value", "where"], rows))
     L.append("\nThe audit's named checks:\n")
     L.append(md_table(["check", "expected", "found", "tolerance", "pass"],

@@ -113,8 +113,8 @@ def viscometer_trends(summaries):
         areas = [l["loop_area_Nm_rpm"] for l in loops]
         holds = all(b > a for a, b in zip(areas, areas[1:]))
         ok &= holds
-        cases.append({"series": series, "holds": holds,
-                      "detail": ", ".join(f"{l['rest_min']:g} min: {l['loop_area_grids']:.1f}" for l in loops) + " grids"})
+        detail = ", ".join(f"{l['rest_min']:g} min: {l['loop_area_grids']:.1f}" for l in loops) + " grids"
+        cases.append({"series": series, "holds": holds, "detail": detail})
     out.append({"trend": "loop area grows with rest time (each series)",
                 "status": NOT_RUN if not cases else (REPRODUCED if ok else NOT_REPRODUCED), "cases": cases})
 
