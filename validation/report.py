@@ -88,10 +88,9 @@ CONFIGS = {
 ALL_READINGS = ["si/refloc", "paper-table/refloc", "si/eq12", "paper-table/eq12"]
 
 # Cost model of the estimates (--plan, and the ETA until runs of a kind have finished):
-# particle-steps per core-second of a one-thread run, measured on the paper's viscometer scene
-# of series 1 (one loop, levels capped at 0.3 s: settle + 70 000 steps of 5903 particles in
-# 119 s; validation/README.md). A flow table that spreads to a monolayer is cheaper per step
-# (fewer contacts), so its estimate is an upper bound.
+# particle-steps per core-second of a one-thread run of the paper's viscometer scene (the
+# measurement: bench/RESULTS.md, "Validation report"). A flow table that spreads to a
+# monolayer costs less per step (fewer contacts), so its estimate is an upper bound.
 PARTICLE_STEPS_PER_CORE_S = 3.5e6
 
 
@@ -162,7 +161,8 @@ def estimate_core_s(scene):
     n = scene.get("sample", {}).get("particles", 5903 if scene["test"] == "viscometer" else 4378)
     S = scene.get("dem", {}).get("density_scale", 1.0)
     kw = scene.get("contact", {}).get("wall", {}).get("k_n_N_per_m", 2e6)
-    # measured: 1.6e-5 s at walls 2e3 N/m, 8.0e-6 at 2e4, 2.5e-6 at 2e5 (S = 1); dt grows as sqrt(S)
+    # the steps the runs of bench/RESULTS.md took: 1.6e-5 s at walls 2e3 N/m, 8.0e-6 at 2e4,
+    # 2.5e-6 at 2e5 (S = 1, Table 3's particles); the critical step grows as sqrt(S)
     step = (S ** 0.5) * min(1.6e-5, 8.04e-6 * (2e4 / kw) ** 0.5)
     settle = scene.get("settle", {})
     dem_s = min(settle.get("max_s", 3.0), max(settle.get("min_s", 0.2), 0.8))
