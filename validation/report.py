@@ -624,6 +624,9 @@ def write_report(a, cfg, runs, results, report_dir, wall_s, started):
 
     # ---- summary: the two targets, decided from the sections below
     L.append("\n## Summary\n")
+    bad = [r.id for r in runs if r.status not in ("done", "kept")]
+    if bad:
+        L.append(f"- **Runs failed: {', '.join(bad)}**; the numbers below are without them (section 5).")
     judged = [r for r in ft_rows if r.get("table1_mm") is not None]
     met = [r for r in judged if r["within_target"]]
     L.append(f"- **Flow diameters within ±{100 * ra.TARGET_REL:.0f} % of Table 1** (mean over {a.seeds} seed(s)): "

@@ -52,4 +52,18 @@ db = [t["spread_diameter_mm"] for t in b["tests"]]
 sys.exit(0 if da == db else f"{da} != {db}")
 PYEOF
 grep -q "8 of 9 runs kept from an earlier invocation" "$R" || fail "REPORT.md does not say which runs were kept"
-echo "ok: REPORT.md, $(ls "$T/out/figures" | wc -l) figures, resume and restart"
+# a run that fails: the report is still written, from the others, names it, and exits 1
+cat > "$T/failing-thixodem" <<EOF2
+#!/bin/sh
+case "\$*" in *flowtable-s3-seed5*) echo "a failure made by the test" >&2; exit 1;; esac
+exec "$EXE" "\$@"
+EOF2
+chmod +x "$T/failing-thixodem"
+rm "$T/work/flowtable-s3-seed5/summary.json"
+rc=0
+"$PY" "$SRC/validation/report.py" --quick --readings si/refloc --thixodem "$T/failing-thixodem" --work "$T/work" \
+  --report-dir "$T/out" --jobs 2 --threads 1 --resume 2> "$T/err" || rc=$?
+[ "$rc" = 1 ] || fail "a failed run: exit status $rc, expected 1"
+grep -q "^- \*\*Runs failed: flowtable-s3-seed5\*\*" "$R" || fail "REPORT.md's summary does not name the failed run"
+grep -q "^| 3 | 0 | 265 | [0-9.]* | " "$R" || fail "the failed run's series lost its other seed's row"
+echo "ok: REPORT.md, $(ls "$T/out/figures" | wc -l) figures, resume, restart and a failed run"
