@@ -899,6 +899,7 @@ def parse_args(argv):
     for r in a.readings:
         if r not in ALL_READINGS:
             ap.error(f"--readings: {r!r} is not one of {', '.join(ALL_READINGS)}")
+    a.thixodem = os.path.abspath(a.thixodem)  # the runs start in the source tree
     a.work = os.path.abspath(a.work)
     a.report_dir = os.path.abspath(a.report_dir)
     return a, cfg
