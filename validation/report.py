@@ -437,9 +437,10 @@ PROTOCOL_RPM = [0.5, 1, 2.5, 5, 10, 5, 2.5, 1, 0.5]  # §3.3
 
 
 def kinetics_indicators(thixodem, reading, rests):
-    """For a reading not run in the DEM: the kinetic state at each test time (rest, Eqs 1/3/4)
-    and after the loop's 9 levels of 30 s at their mean analytic shear rate 2w (`thixodem
-    kinetics point`). Structure indicators, not the torque trends."""
+    """For a reading not run in the DEM: the kinetic state at each test time (rest, Eqs 1/3/4),
+    after the loop's 9 levels of 30 s at their mean analytic shear rate 2w (the population ODE,
+    or Eq 12 exact for shear_model eq12), and at rest at the loop's end (`thixodem kinetics
+    point`). Structure indicators, not the torque trends."""
     units, shear = reading.split("/")
     gamma = sum(2 * 2 * 3.141592653589793 * r / 60 for r in PROTOCOL_RPM) / len(PROTOCOL_RPM)
     tstar = 30.0 * len(PROTOCOL_RPM)
@@ -450,10 +451,13 @@ def kinetics_indicators(thixodem, reading, rests):
                     "--units", units, "--json"]
             rest, _ = run_json(base + ["--tstar-s", "0", "--shear-rate", "0"])
             after, _ = run_json(base + ["--tstar-s", f"{tstar:g}", "--shear-rate", f"{gamma:.6g}"])
-            still, _ = run_json(base + ["--tstar-s", f"{tstar:g}", "--shear-rate", "0"])
+            # the same time at rest: the rest state (Eqs 1/3/4) at the loop's end, for both shear models
+            still, _ = run_json([thixodem, "kinetics", "point", "--series", str(series), "--t0-min",
+                                 f"{t0 + tstar / 60.0:.12g}", "--units", units, "--json", "--tstar-s", "0",
+                                 "--shear-rate", "0"])
             xf_after = after["ode_refloc"] if shear == "refloc" else after["eq12_exact"]
             rows.append({"series": series, "t0_min": t0, "x_f": rest["x_f"], "x_h": rest["x_h"],
-                         "k_nt": rest["k_nt"], "x_f_after": xf_after, "x_f_still": still["ode_refloc"],
+                         "k_nt": rest["k_nt"], "x_f_after": xf_after, "x_f_still": still["x_f"],
                          "clamped": rest["clamped"] or after["clamped"] or still["clamped"]})
     return {"reading": reading, "shear_rate_per_s": gamma, "tstar_s": tstar, "rows": rows}
 
@@ -720,12 +724,12 @@ def write_report(a, cfg, runs, results, report_dir, wall_s, started):
         L.append(f"### Reading {ind['reading']}: the kinetics alone (not run in the DEM)\n")
         model = "population ODE with reflocculation" if ind["reading"].endswith("refloc") else "Eq 12 exact"
         L.append(f"The rest state at each test time, x_f after the loop's {ind['tstar_s']:g} s of shear at "
-                 f"its mean 2ω = {ind['shear_rate_per_s']:.3f} 1/s and x_f after as long at rest "
+                 f"its mean 2ω = {ind['shear_rate_per_s']:.3f} 1/s and x_f at rest at the loop's end "
                  f"(`thixodem kinetics point`; {model}). These are "
                  "indicators of the structure the DEM would see, not the torque trends: the trends above "
                  "are marked for this reading only when its DEM runs are in the configuration.\n")
         L.append(md_table(["series", "t0 (min)", "x_h", "x_f at t0", "k_nt at t0 (N/m)", "x_f after the loop",
-                           "x_f after as long at rest", "a clamp acted"],
+                           "x_f at rest at the loop's end", "a clamp acted"],
                           [[r["series"], f"{r['t0_min']:g}", f"{r['x_h']:.4f}", f"{r['x_f']:.4f}", f"{r['k_nt']:.1f}",
                             f"{r['x_f_after']:.4f}", f"{r['x_f_still']:.4f}", "yes" if r["clamped"] else "no"]
                            for r in ind["rows"]]))
