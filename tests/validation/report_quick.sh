@@ -1,8 +1,8 @@
 #!/bin/sh
 # validation/report.py --quick end to end: the runs of the small example scenes, REPORT.md with
-# its sections and the figures; a second invocation with --resume keeps every run, and a run
-# marked interrupted (its summary.json gone) is continued with `thixodem run --restart`, ending
-# with the numbers it had. Exit 77 (skipped) without Debian's python3 and its matplotlib/h5py.
+# its sections and the figures; then --resume keeps the finished runs, continues an interrupted
+# one with `thixodem run --restart` to the numbers it had, and reports a failing one (exit 1).
+# Exit 77 (skipped) without Debian's python3 and its matplotlib/h5py.
 # Usage: report_quick.sh SOURCE_DIR THIXODEM
 set -eu
 SRC=$1
@@ -35,14 +35,24 @@ done
 grep -q "ETA" "$T/err" || fail "no progress line with an ETA on stderr"
 ls "$T"/out/.REPORT.md.tmp.* >/dev/null 2>&1 && fail "a temporary REPORT.md was left"
 
-# --resume: every finished run kept; an interrupted one continued from its outcomes
+# --resume, through a wrapper that makes one run fail: 7 finished runs kept; an interrupted one
+# (its summary.json gone, run.json marked interrupted) continued with `thixodem run --restart`
+# to the numbers it had; the failing one named in the report, which is still written, exit 1
 D=$T/work/flowtable-s2-seed3
 cp "$D/summary.json" "$T/summary.before.json"
-rm "$D/summary.json"
+rm "$D/summary.json" "$T/work/flowtable-s3-seed5/summary.json"
 "$PY" -c "import json,sys; p=sys.argv[1]; r=json.load(open(p)); r['status']='interrupted'; json.dump(r,open(p,'w'))" "$D/run.json"
-"$PY" "$SRC/validation/report.py" --quick --readings si/refloc --thixodem "$EXE" --work "$T/work" \
-  --report-dir "$T/out" --jobs 2 --threads 1 --resume 2> "$T/err" || fail "report.py --resume exit $?"
-grep -q "8 kept from an earlier invocation, 1 to run" "$T/err" || fail "--resume did not keep 8 runs and rerun 1"
+cat > "$T/failing-thixodem" <<EOF2
+#!/bin/sh
+case "\$*" in *flowtable-s3-seed5*) echo "a failure made by the test" >&2; exit 1;; esac
+exec "$EXE" "\$@"
+EOF2
+chmod +x "$T/failing-thixodem"
+rc=0
+"$PY" "$SRC/validation/report.py" --quick --readings si/refloc --thixodem "$T/failing-thixodem" --work "$T/work" \
+  --report-dir "$T/out" --jobs 2 --threads 1 --resume 2> "$T/err" || rc=$?
+[ "$rc" = 1 ] || fail "one run failing: exit status $rc, expected 1"
+grep -q "7 kept from an earlier invocation, 2 to run" "$T/err" || fail "--resume did not keep 7 runs and run 2"
 grep -q -- "--restart $D" "$D/log.txt" || fail "the interrupted run was not continued with --restart"
 "$PY" - "$T/summary.before.json" "$D/summary.json" <<'PYEOF' || fail "the continued run's diameters differ"
 import json, sys
@@ -51,19 +61,7 @@ da = [t["spread_diameter_mm"] for t in a["tests"]]
 db = [t["spread_diameter_mm"] for t in b["tests"]]
 sys.exit(0 if da == db else f"{da} != {db}")
 PYEOF
-grep -q "8 of 9 runs kept from an earlier invocation" "$R" || fail "REPORT.md does not say which runs were kept"
-# a run that fails: the report is still written, from the others, names it, and exits 1
-cat > "$T/failing-thixodem" <<EOF2
-#!/bin/sh
-case "\$*" in *flowtable-s3-seed5*) echo "a failure made by the test" >&2; exit 1;; esac
-exec "$EXE" "\$@"
-EOF2
-chmod +x "$T/failing-thixodem"
-rm "$T/work/flowtable-s3-seed5/summary.json"
-rc=0
-"$PY" "$SRC/validation/report.py" --quick --readings si/refloc --thixodem "$T/failing-thixodem" --work "$T/work" \
-  --report-dir "$T/out" --jobs 2 --threads 1 --resume 2> "$T/err" || rc=$?
-[ "$rc" = 1 ] || fail "a failed run: exit status $rc, expected 1"
+grep -q "7 of 9 runs kept from an earlier invocation" "$R" || fail "REPORT.md does not say which runs were kept"
 grep -q "^- \*\*Runs failed: flowtable-s3-seed5\*\*" "$R" || fail "REPORT.md's summary does not name the failed run"
 grep -q "^| 3 | 0 | 265 | [0-9.]* | " "$R" || fail "the failed run's series lost its other seed's row"
 echo "ok: REPORT.md, $(ls "$T/out/figures" | wc -l) figures, resume, restart and a failed run"
