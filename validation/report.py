@@ -883,6 +883,11 @@ def parse_args(argv):
                     help="cap on each viscometer level's DEM window, s (0: the scenes'; default: the configuration's)")
     ap.add_argument("--readings", default=None,
                     help=f"readings run in the DEM, comma-separated, of {', '.join(ALL_READINGS)}")
+    ap.add_argument("--flow-scenes", metavar="S1,S2,S3", default=None,
+                    help="the flow-table scenes of series 1, 2, 3 instead of the configuration's "
+                         "(e.g. the calibrated.toml files of thixodem calibrate)")
+    ap.add_argument("--visc-scenes", metavar="S1,S2,S3", default=None,
+                    help="the viscometer scenes of series 1, 2, 3 instead of the configuration's")
     ap.add_argument("--resume", action="store_true",
                     help="keep finished runs whose scene, threads and build are unchanged; restart interrupted ones")
     ap.add_argument("--plan", action="store_true", help="print the runs and their estimates, run nothing")
@@ -890,7 +895,18 @@ def parse_args(argv):
     a = ap.parse_args(argv)
     a.argv = argv
     a.config = a.config or "default"
-    cfg = CONFIGS[a.config]
+    cfg = dict(CONFIGS[a.config])
+    for opt, key in (("flow_scenes", "flow_scene"), ("visc_scenes", "visc_scene")):
+        given = getattr(a, opt)
+        if given is None:
+            continue
+        paths = [p for p in given.split(",") if p]
+        if len(paths) != 3:
+            ap.error(f"--{opt.replace('_', '-')}: three scenes (series 1, 2, 3), got {len(paths)}")
+        for p in paths:
+            if not os.path.isfile(p):
+                ap.error(f"--{opt.replace('_', '-')}: {p}: no such file")
+        cfg[key] = {s: shown_path(os.path.abspath(p)) for s, p in zip(SERIES, paths)}
     cores = os.cpu_count() or 1
     a.jobs = a.jobs or min(2, cores)
     a.threads = a.threads or max(1, cores // a.jobs)
