@@ -29,6 +29,7 @@ TABLE1_SOURCE = "Li, Cao & Guo, Table 1 (mean of three flow table tests per mort
 TARGET_REL = 0.05  # the issue's target: every flow diameter within +-5 % of Table 1
 
 REPRODUCED, NOT_REPRODUCED, NOT_RUN = "reproduced", "not reproduced", "not run"
+SERIES = (1, 2, 3)
 
 
 def relative_error(simulated, experimental):
@@ -185,6 +186,21 @@ def combine_readings(trends_by_reading):
         out.append({"trend": name, "by_reading": status, "reproduced_under": yes,
                     "overall": REPRODUCED if yes else (NOT_RUN if all(s == NOT_RUN for s in status.values())
                                                        else NOT_REPRODUCED)})
+    return out
+
+
+def kinetics_indicator_checks(ind):
+    rows = ind["rows"]
+    out = []
+    grows = all(all(b["k_nt"] > a["k_nt"] for a, b in zip(rs, rs[1:]))
+                for rs in ([r for r in rows if r["series"] == s] for s in SERIES))
+    out.append(("k_nt at the test's start grows with rest time (each series)", grows))
+    at10 = {r["series"]: r["k_nt"] for r in rows if abs(r["t0_min"] - 10) < 1e-9}
+    if len(at10) == 3:
+        out.append(("k_nt at 10 min: series 1 > 2 > 3", at10[1] > at10[2] > at10[3]))
+    out.append(("the loop's shearing leaves less flocculated structure than the same time at rest "
+                "(the down curve's sample weaker than the up curve's)",
+                all(r["x_f_after"] < r["x_f_still"] for r in rows)))
     return out
 
 

@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """The validation report's rules (validation/report_analysis.py, and the scene edits and cost
-model of validation/report.py) on synthetic summaries, against values worked out by hand."""
+model of validation/report_runs.py) on synthetic summaries, against values worked out by hand."""
 import math
 import os
 import sys
@@ -8,7 +8,7 @@ import unittest
 
 SRC = os.environ.get("THIXODEM_SOURCE_DIR", os.path.join(os.path.dirname(__file__), "..", ".."))
 sys.path.insert(0, os.path.join(SRC, "validation"))
-import report  # noqa: E402
+import report_runs as rr  # noqa: E402
 import report_analysis as ra  # noqa: E402
 
 
@@ -159,24 +159,24 @@ class Scenes(unittest.TestCase):
         self.assertEqual(row["values"], {1: "1200", 2: "900"})
 
     def test_set_scene_value(self):
-        t = report.set_scene_value(SCENE, "", "seed", "7", "repeat")
+        t = rr.set_scene_value(SCENE, "", "seed", "7", "repeat")
         self.assertIn("seed = 7   # validation/report.py: repeat (the scene: 1)", t)
-        t = report.set_scene_value(SCENE, "", "threads", "1", "x")  # a root key: before the first table
-        self.assertEqual(report._toml_loads(t)["threads"], 1)
+        t = rr.set_scene_value(SCENE, "", "threads", "1", "x")  # a root key: before the first table
+        self.assertEqual(rr.toml_loads(t)["threads"], 1)
         self.assertLess(t.index("threads = 1"), t.index("[contact.particle]"))
-        t = report.set_scene_value(SCENE, "dem", "dt_safety", "0.1", "x")  # a new key in a table
-        self.assertEqual(report._toml_loads(t)["dem"]["dt_safety"], 0.1)
-        t = report.set_scene_value(SCENE, "protocol.steady", "max_window_s", "0.3", "x")  # a new table
-        self.assertEqual(report._toml_loads(t)["protocol"]["steady"]["max_window_s"], 0.3)
-        t = report.set_scene_value(SCENE, "contact.particle", "friction", "0.5", "x")
-        self.assertEqual(report._toml_loads(t)["contact"]["particle"]["friction"], 0.5)
+        t = rr.set_scene_value(SCENE, "dem", "dt_safety", "0.1", "x")  # a new key in a table
+        self.assertEqual(rr.toml_loads(t)["dem"]["dt_safety"], 0.1)
+        t = rr.set_scene_value(SCENE, "protocol.steady", "max_window_s", "0.3", "x")  # a new table
+        self.assertEqual(rr.toml_loads(t)["protocol"]["steady"]["max_window_s"], 0.3)
+        t = rr.set_scene_value(SCENE, "contact.particle", "friction", "0.5", "x")
+        self.assertEqual(rr.toml_loads(t)["contact"]["particle"]["friction"], 0.5)
 
     def test_cost_model(self):
         # 1000 particles, S = 1, walls 2e3 N/m: dt 1.6e-5 s; settling 0.8 s; one level at 10 rpm:
         # 1.3 x 15 deg / 60 deg/s = 0.325 s, two test times: 0.65 s; 1.45 s / 1.6e-5 x 1000 / 3.5e6
         sc = {"test": "viscometer", "sample": {"particles": 1000}, "contact": {"wall": {"k_n_N_per_m": 2e3}},
               "protocol": {"rpm": [10]}, "rest_min": [0, 10]}
-        self.assertAlmostEqual(report.estimate_core_s(sc), 1.45 / 1.6e-5 * 1000 / 3.5e6)
+        self.assertAlmostEqual(rr.estimate_core_s(sc), 1.45 / 1.6e-5 * 1000 / 3.5e6)
 
 
 if __name__ == "__main__":
