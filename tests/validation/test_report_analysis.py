@@ -117,6 +117,20 @@ class Viscometer(unittest.TestCase):
         self.assertEqual(c["y"]["overall"], ra.NOT_REPRODUCED)
 
 
+class KineticsOnly(unittest.TestCase):
+    def test_indicator_checks(self):
+        def row(series, t0, k_nt, after, still):
+            return {"series": series, "t0_min": t0, "k_nt": k_nt, "x_f_after": after, "x_f_still": still}
+        rows = [row(1, 0, 100, 0.5, 0.6), row(1, 10, 300, 0.7, 0.8), row(2, 0, 90, 0.5, 0.6),
+                row(2, 10, 200, 0.7, 0.8), row(3, 0, 50, 0.5, 0.6), row(3, 10, 100, 0.7, 0.8)]
+        self.assertEqual([ok for _, ok in ra.kinetics_indicator_checks({"rows": rows})], [True, True, True])
+        rows[3]["k_nt"] = 400  # series 2 above series 1 at 10 min
+        rows[5]["x_f_after"] = 0.85  # the shear left more structure than the rest would
+        self.assertEqual([ok for _, ok in ra.kinetics_indicator_checks({"rows": rows})], [True, False, False])
+        rows[1]["k_nt"] = 50  # series 1 falls with rest
+        self.assertFalse(ra.kinetics_indicator_checks({"rows": rows})[0][1])
+
+
 SCENE = """# head comment
 test = "flow-table"
 name = "a # not a comment"   # the run's name
