@@ -180,6 +180,30 @@ TEST_CASE("spread: an ellipse gives its two axes and the spread is their mean") 
   CHECK(none.deposit_particles == 0);
 }
 
+TEST_CASE("flow-table run: rolling resistance holds the small deposit together and brings it to rest") {
+  // Without rolling resistance the small cone's spheres roll apart on the flat table (most of
+  // them end as strays, docs/COUPLING.md §8.5); with it (docs/DEM.md "Rolling resistance") the
+  // deposit stops as one heap.
+  io::CoupledScene plain = io::read_coupled_scene(small_file);
+  plain.rest_min = {0.0};
+  plain.spread.max_s = 0.6;
+  io::CoupledScene rolling = plain;
+  rolling.particle_contact.rolling_friction = 0.3;
+  rolling.wall_contact.rolling_friction = 0.3;
+  driver::FlowTableRunOptions o;
+  const driver::FlowTableOutcome a = driver::run_flow_table(plain, o).front();
+  const driver::FlowTableOutcome b = driver::run_flow_table(rolling, o).front();
+  INFO("without: " << a.spread_diameter_mm << " mm, " << a.strays << " strays; with: "
+                   << b.spread_diameter_mm << " mm, " << b.strays << " strays");
+  CHECK(a.strays > 150);
+  CHECK(b.came_to_rest);
+  CHECK(b.strays < 30);
+  CHECK(b.deposit_particles > 270);
+  // a heap wider than the cone's 45 mm bottom and lower than the column stood
+  CHECK(b.spread_diameter_mm > 45.0);
+  CHECK(b.deposit_height_mm < b.lift_height_mm);
+}
+
 TEST_CASE("flow-table run: the column collapses as the cone rises, a rested sample starts flocculated and clumped") {
   driver::FlowTableRunOptions o;  // no directory: no files
   const std::vector<driver::FlowTableOutcome> fresh = driver::run_flow_table(tiny_scene(0.0), o);
