@@ -10,6 +10,7 @@
 
 #include "io/atomic_file.hpp"
 #include "tests/support/cli_process.hpp"
+#include "tests/support/scratch_dir.hpp"
 
 namespace fs = std::filesystem;
 using thixodem::io::temporary_name_for;
@@ -17,17 +18,12 @@ using thixodem::io::write_atomically;
 using thixodem::io::write_text_atomically;
 
 namespace {
-fs::path scratch(const std::string& name) {
-  fs::path d = fs::temp_directory_path() / ("thixodem_test_io_" + name);
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+using test_support::ScratchDir;
 using test_support::slurp;
 }  // namespace
 
 TEST_CASE("atomic write creates the target and leaves no temporary") {
-  const fs::path dir = scratch("ok");
+  const ScratchDir dir("io_atomic_ok");
   const fs::path target = dir / "sub" / "out.csv";
   write_text_atomically(target, "a,b\n1,2\n");
   CHECK(slurp(target) == "a,b\n1,2\n");
@@ -36,7 +32,7 @@ TEST_CASE("atomic write creates the target and leaves no temporary") {
 }
 
 TEST_CASE("a failing writer leaves the old target untouched and no temporary") {
-  const fs::path dir = scratch("fail");
+  const ScratchDir dir("io_atomic_fail");
   const fs::path target = dir / "out.csv";
   write_text_atomically(target, "old\n");
   CHECK_THROWS_AS(write_atomically(target,
@@ -50,7 +46,7 @@ TEST_CASE("a failing writer leaves the old target untouched and no temporary") {
 }
 
 TEST_CASE("a directory lock excludes a second holder until the first ends, also when it is killed") {
-  const fs::path dir = scratch("lock");
+  const ScratchDir dir("io_atomic_lock");
   {
     thixodem::io::DirectoryLock first(dir, ".lock");
     CHECK_THROWS_AS(thixodem::io::DirectoryLock(dir, ".lock"), thixodem::io::DirectoryBusy);
@@ -80,7 +76,7 @@ TEST_CASE("a directory lock excludes a second holder until the first ends, also 
 }
 
 TEST_CASE("stale temporaries of a target are removed, whoever made them, and nothing else") {
-  const fs::path dir = scratch("stale");
+  const ScratchDir dir("io_atomic_stale");
   for (const char* n : {".out.h5.tmp.1", ".out.h5.tmp.4242", "out.h5", ".other.h5.tmp.1", ".out.h5.tmpx"})
     std::ofstream(dir / n) << "x";
   CHECK(thixodem::io::remove_stale_temporaries(dir / "out.h5") == 2);

@@ -6,6 +6,7 @@
 #include "io/atomic_file.hpp"
 #include "io/hdf5_writer.hpp"
 #include "io/table.hpp"
+#include "tests/support/scratch_dir.hpp"
 
 namespace fs = std::filesystem;
 using namespace thixodem::io;
@@ -20,7 +21,8 @@ TEST_CASE("table CSV uses round-trip precision and rejects ragged columns") {
 }
 
 TEST_CASE("HDF5 table and provenance round-trip") {
-  const fs::path target = fs::temp_directory_path() / "thixodem_test_io_table.h5";
+  const test_support::ScratchDir dir("io_table");
+  const fs::path target = dir / "table.h5";
   Table t;
   t.add_column("t_s", {0.0, 1.0, 2.0});
   t.add_column("x_f", {0.1, 0.2, 0.3});
@@ -38,7 +40,8 @@ TEST_CASE("HDF5 table and provenance round-trip") {
 }
 
 TEST_CASE("a text of more than 64 KiB is stored as a dataset and read back whole") {
-  const fs::path target = fs::temp_directory_path() / "thixodem_test_io_text.h5";
+  const test_support::ScratchDir dir("io_text");
+  const fs::path target = dir / "text.h5";
   std::string text;
   for (int k = 0; k < 3000; ++k) text += "[[sphere]]\nx_mm = [" + std::to_string(k) + ", 0, 0]\n";
   REQUIRE(text.size() > 70000);
@@ -52,12 +55,10 @@ TEST_CASE("a text of more than 64 KiB is stored as a dataset and read back whole
   CHECK(read_text(f, "scenario") == text);
   CHECK(read_text(f.openGroup("g"), "empty").empty());
   CHECK_THROWS(read_text(f, "g"));
-  fs::remove(target);
 }
 
 TEST_CASE("a virtual dataset gathers rows from other files and reads NaN where a source is gone") {
-  const fs::path dir = fs::temp_directory_path() / "thixodem_test_io_vds";
-  fs::remove_all(dir);
+  const test_support::ScratchDir dir("io_vds");
   fs::create_directories(dir / "parts");
   auto source = [&](const std::string& name, const std::vector<double>& x) {
     H5::H5File f((dir / "parts" / name).string(), H5F_ACC_TRUNC);
@@ -86,7 +87,6 @@ TEST_CASE("a virtual dataset gathers rows from other files and reads NaN where a
     CHECK(x[2] == 3.0);
     CHECK(std::isnan(x[3]));
   }
-  fs::remove_all(dir);
 }
 
 TEST_CASE("an in-memory HDF5 file takes writes and leaves nothing on disk") {
