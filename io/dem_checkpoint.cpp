@@ -248,9 +248,22 @@ class FieldReader {
     need_attribute(name);
     H5::Attribute a = g_.openAttribute(name);
     if (a.getTypeClass() != type_class) fail(where_attribute(name) + " is not " + what);
+    if (!(a.getDataType() == h5_type<T>()))
+      fail(where_attribute(name) + " is not " + what + " of the type thixodem writes (" + type_name<T>() + ")");
+    // one value: a.read writes as many as the dataspace holds
+    if (a.getSpace().getSimpleExtentNpoints() != 1) fail(where_attribute(name) + " is not a single value");
     T x{};
     a.read(h5_type<T>(), &x);
     return x;
+  }
+  // The element types the writer stores, native and plain. A damaged header can describe a
+  // type of the right class and size whose bits (precision, offset) reach past its bytes, and
+  // HDF5 1.10 converts such a type by reading bits from beyond the element (a different value
+  // at every read): only the writer's own type is read.
+  template <class T>
+  static std::string type_name() {
+    return std::string(std::is_floating_point_v<T> ? "float" : std::is_signed_v<T> ? "signed integer" : "unsigned integer") +
+           " of " + std::to_string(sizeof(T)) + " bytes";
   }
   // A dataset of `cols` columns (1 = 1-D) whose element type is T's class and size; `rows`
   // checked when given.
@@ -262,9 +275,8 @@ class FieldReader {
     const H5T_class_t cls = ds.getTypeClass();
     const bool want_float = std::is_floating_point_v<T>;
     if ((want_float && cls != H5T_FLOAT) || (!want_float && cls != H5T_INTEGER) ||
-        ds.getDataType().getSize() != sizeof(T))
-      fail(item + " has the wrong element type (expected " + (want_float ? "float" : "integer") + " of " +
-           std::to_string(sizeof(T)) + " bytes)");
+        ds.getDataType().getSize() != sizeof(T) || !(ds.getDataType() == h5_type<T>()))
+      fail(item + " has the wrong element type (expected " + type_name<T>() + ")");
     H5::DataSpace space = ds.getSpace();
     const int rank = space.getSimpleExtentNdims();
     hsize_t dims[2] = {0, 0};
@@ -387,30 +399,19 @@ namespace {
 #endif
 
 // The address space of the process capped for the life of the object at what it uses now plus
-// 2 GiB plus 64 times the file's size. HDF5 takes the sizes of its internal heaps and buffers
-// from the file's headers: a damaged checkpoint once made it allocate and clear 22 GB (and the
-// restart was killed for memory) instead of failing. Under the cap such an allocation fails,
-// HDF5 reports an error and the checkpoint is refused as damaged. Not under AddressSanitizer,
-// which reserves terabytes of address space for its shadow memory.
+// 2 GiB plus 64 times the size of the file read. HDF5 takes the sizes of its internal heaps and
+// buffers from the file's headers: a damaged checkpoint once made it allocate and clear 22 GB
+// (and the restart was killed for memory) instead of failing. Under the cap such an allocation
+// fails, HDF5 reports an error and the checkpoint is refused as damaged. Not under
+// AddressSanitizer, which reserves terabytes of address space for its shadow memory.
 class ReadMemoryCap {
  public:
   explicit ReadMemoryCap(const fs::path& file) {
-#ifndef THIXODEM_ASAN
     std::error_code ec;
     const auto bytes = fs::file_size(file, ec);
-    long pages = 0;
-    std::ifstream statm("/proc/self/statm");
-    if (ec || !(statm >> pages) || ::getrlimit(RLIMIT_AS, &old_) != 0) return;
-    const double used = static_cast<double>(pages) * static_cast<double>(::sysconf(_SC_PAGESIZE));
-    const double cap = used + 2.0 * (1u << 30) + 64.0 * static_cast<double>(bytes);
-    if (old_.rlim_cur != RLIM_INFINITY && static_cast<double>(old_.rlim_cur) <= cap) return;
-    rlimit l = old_;
-    l.rlim_cur = static_cast<rlim_t>(cap);
-    active_ = ::setrlimit(RLIMIT_AS, &l) == 0;
-#else
-    (void)file;
-#endif
+    if (!ec) apply(static_cast<double>(bytes));
   }
+  explicit ReadMemoryCap(std::size_t bytes) { apply(static_cast<double>(bytes)); }
   ~ReadMemoryCap() {
     if (active_) ::setrlimit(RLIMIT_AS, &old_);
   }
@@ -418,63 +419,113 @@ class ReadMemoryCap {
   ReadMemoryCap& operator=(const ReadMemoryCap&) = delete;
 
  private:
+  void apply([[maybe_unused]] double bytes) {
+#ifndef THIXODEM_ASAN
+    long pages = 0;
+    std::ifstream statm("/proc/self/statm");
+    if (!(statm >> pages) || ::getrlimit(RLIMIT_AS, &old_) != 0) return;
+    const double used = static_cast<double>(pages) * static_cast<double>(::sysconf(_SC_PAGESIZE));
+    const double cap = used + 2.0 * (1u << 30) + 64.0 * bytes;
+    if (old_.rlim_cur != RLIM_INFINITY && static_cast<double>(old_.rlim_cur) <= cap) return;
+    rlimit l = old_;
+    l.rlim_cur = static_cast<rlim_t>(cap);
+    active_ = ::setrlimit(RLIMIT_AS, &l) == 0;
+#endif
+  }
   rlimit old_{};
   bool active_ = false;
 };
 
-}  // namespace
-
-DemCheckpoint read_dem_checkpoint(const fs::path& file) {
-  const ReadMemoryCap cap(file);
+// Everything a checkpoint holds, read from the open file `f`; `file` names it in the errors.
+DemCheckpoint read_open_checkpoint(H5::H5File& f, const fs::path& file) {
   const auto fail = [&](const std::string& problem) -> void {
     throw InputError(file.string(), std::nullopt, "checkpoint", problem);
   };
-  if (!fs::exists(file)) fail("the file does not exist");
   DemCheckpoint c;
+  FieldReader root(file, f.openGroup("/"), "");
+  if (!f.attrExists("format") || root.text("format") != kFormat)
+    fail("not a thixodem DEM checkpoint (root attribute format is not \"" + std::string(kFormat) + "\")");
+  const std::uint64_t version = root.u64("format_version");
+  if (version != static_cast<std::uint64_t>(dem_checkpoint_format_version))
+    fail("format_version " + std::to_string(version) + " is not the supported " +
+         std::to_string(dem_checkpoint_format_version) +
+         (version < static_cast<std::uint64_t>(dem_checkpoint_format_version)
+              ? " (written by an earlier thixodem, whose checkpoints carried the outputs; this one "
+                "cannot continue its run)"
+              : ""));
+  DemCheckpointMeta& m = c.meta;
+  m.scene_text = root.text_dataset("scenario");
+  m.version = root.text("thixodem_version");
+  m.git_hash = root.text("git_hash");
+  describe_meta(m, root);
+  if (m.record_every == 0 || m.snapshot_every == 0) fail("record_every and snapshot_every must be >= 1");
+  root.group("world", [&] { dem::describe_world_checkpoint(c.world, root); });
+  if (c.world.threads < 1 || c.world.threads > 64)
+    fail("/world threads = " + std::to_string(c.world.threads) + " is not in 1..64");
+  if (root.u64("step") != c.world.step) fail("the root attribute step disagrees with /world step");
+  root.group("output", [&] { describe_output_position(c.output, root); });
+  try {
+    c.extensions = read_bonds_clumps(f.openGroup("/"));
+  } catch (const InputError&) {
+    throw;
+  } catch (const std::exception& e) {
+    fail(std::string("bonds/clumps: ") + e.what());
+  }
+  if (f.nameExists("sections")) {
+    const H5::Group s = f.openGroup("sections");
+    for (hsize_t k = 0; k < s.getNumObjs(); ++k) c.sections.push_back(s.getObjnameByIdx(k));
+  }
+  f.close();
+  return c;
+}
+
+// `open` opens the checkpoint and hands it to read_open_checkpoint; what HDF5 or the allocator
+// throws on the way becomes the InputError of a damaged file.
+template <class Open>
+DemCheckpoint read_checkpoint_guarded(const fs::path& file, Open&& open) {
+  const auto fail = [&](const std::string& problem) -> void {
+    throw InputError(file.string(), std::nullopt, "checkpoint", problem);
+  };
   try {
     H5::Exception::dontPrint();
-    if (!H5::H5File::isHdf5(file.string())) fail("not an HDF5 file (damaged or not a checkpoint)");
-    H5::H5File f(file.string(), H5F_ACC_RDONLY);
-    FieldReader root(file, f.openGroup("/"), "");
-    if (!f.attrExists("format") || root.text("format") != kFormat)
-      fail("not a thixodem DEM checkpoint (root attribute format is not \"" + std::string(kFormat) + "\")");
-    const std::uint64_t version = root.u64("format_version");
-    if (version != static_cast<std::uint64_t>(dem_checkpoint_format_version))
-      fail("format_version " + std::to_string(version) + " is not the supported " +
-           std::to_string(dem_checkpoint_format_version) +
-           (version < static_cast<std::uint64_t>(dem_checkpoint_format_version)
-                ? " (written by an earlier thixodem, whose checkpoints carried the outputs; this one "
-                  "cannot continue its run)"
-                : ""));
-    DemCheckpointMeta& m = c.meta;
-    m.scene_text = root.text_dataset("scenario");
-    m.version = root.text("thixodem_version");
-    m.git_hash = root.text("git_hash");
-    describe_meta(m, root);
-    if (m.record_every == 0 || m.snapshot_every == 0) fail("record_every and snapshot_every must be >= 1");
-    root.group("world", [&] { dem::describe_world_checkpoint(c.world, root); });
-    if (c.world.threads < 1 || c.world.threads > 64)
-      fail("/world threads = " + std::to_string(c.world.threads) + " is not in 1..64");
-    if (root.u64("step") != c.world.step) fail("the root attribute step disagrees with /world step");
-    root.group("output", [&] { describe_output_position(c.output, root); });
-    try {
-      c.extensions = read_bonds_clumps(f.openGroup("/"));
-    } catch (const InputError&) {
-      throw;
-    } catch (const std::exception& e) {
-      fail(std::string("bonds/clumps: ") + e.what());
-    }
-    if (f.nameExists("sections")) {
-      const H5::Group s = f.openGroup("sections");
-      for (hsize_t k = 0; k < s.getNumObjs(); ++k) c.sections.push_back(s.getObjnameByIdx(k));
-    }
-    f.close();
+    return open();
   } catch (const H5::Exception& e) {
     fail("HDF5 error while reading (" + e.getDetailMsg() + "): damaged file?");
   } catch (const std::bad_alloc&) {
     fail("reading it asks for more memory than a checkpoint of its size can need: the file is damaged");
   }
-  return c;
+  throw std::logic_error("unreachable");
+}
+
+}  // namespace
+
+DemCheckpoint read_dem_checkpoint(const fs::path& file) {
+  const ReadMemoryCap cap(file);
+  if (!fs::exists(file)) throw InputError(file.string(), std::nullopt, "checkpoint", "the file does not exist");
+  return read_checkpoint_guarded(file, [&] {
+    if (!H5::H5File::isHdf5(file.string()))
+      throw InputError(file.string(), std::nullopt, "checkpoint", "not an HDF5 file (damaged or not a checkpoint)");
+    H5::H5File f(file.string(), H5F_ACC_RDONLY);
+    return read_open_checkpoint(f, file);
+  });
+}
+
+DemCheckpoint read_dem_checkpoint_image(const void* bytes, std::size_t size, const std::string& name) {
+  const ReadMemoryCap cap(size);
+  if (size == 0) throw InputError(name, std::nullopt, "checkpoint", "not an HDF5 file (damaged or not a checkpoint)");
+  return read_checkpoint_guarded(name, [&] {
+    H5::FileAccPropList fapl;
+    fapl.setCore(1 << 16, false);  // in memory only, never written back
+    if (H5Pset_file_image(fapl.getId(), const_cast<void*>(bytes), size) < 0)
+      throw H5::PropListIException("read_dem_checkpoint_image", "H5Pset_file_image failed");
+    // the core driver refuses to open an image under the name of an existing file, and HDF5
+    // takes two open files of one name for the same file: a name of this process, never on disk
+    static std::atomic<unsigned> images{0};
+    const std::string image_name = "/nonexistent/thixodem-checkpoint-image-" + std::to_string(::getpid()) + "-" +
+                                   std::to_string(images++) + ".h5";
+    H5::H5File f(image_name, H5F_ACC_RDONLY, H5::FileCreatPropList::DEFAULT, fapl);
+    return read_open_checkpoint(f, name);
+  });
 }
 
 void read_checkpoint_section(const fs::path& file, const std::string& name,
@@ -489,6 +540,10 @@ void read_checkpoint_section(const fs::path& file, const std::string& name,
   } catch (const H5::Exception& e) {
     throw InputError(file.string(), std::nullopt, "checkpoint",
                      "HDF5 error while reading /sections/" + name + " (" + e.getDetailMsg() + ")");
+  } catch (const InputError&) {
+    throw;
+  } catch (const std::runtime_error& e) {  // io::read_number_attribute on a damaged attribute
+    throw InputError(file.string(), std::nullopt, "checkpoint", "/sections/" + name + ": " + e.what());
   }
 }
 

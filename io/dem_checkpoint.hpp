@@ -23,6 +23,7 @@
 // missing or inconsistent (exit status 2).
 #include <H5Cpp.h>
 
+#include <cstddef>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -83,6 +84,11 @@ void trial_dem_checkpoint(const dem::World& world, const DemCheckpointMeta& meta
 // a missing dataset or attribute, wrong sizes or types) is an InputError naming the file and
 // the item: "FILE: key 'checkpoint': /world/pairs/xi_m is missing".
 DemCheckpoint read_dem_checkpoint(const std::filesystem::path& file);
+
+// The same reader over the bytes of a checkpoint file already in memory (an HDF5 file image,
+// opened read-only with the core driver; nothing touches the disk), with the same checks and
+// errors; `name` stands for the file in them. Used by the fuzz target (fuzz/fuzz_checkpoint).
+DemCheckpoint read_dem_checkpoint_image(const void* bytes, std::size_t size, const std::string& name);
 
 // Hands the group /sections/<name> of a checkpoint file to `read` (InputError if absent).
 void read_checkpoint_section(const std::filesystem::path& file, const std::string& name,
