@@ -36,6 +36,10 @@ void write_array(H5::Group& g, const std::string& name, const std::vector<T>& v,
 template <class T>
 std::vector<T> read_array(const H5::Group& g, const std::string& name, std::size_t expected) {
   H5::DataSet ds = g.openDataSet(name);
+  // only the type write_array stores (a damaged type can make HDF5 convert bits from beyond
+  // each element, io::read_number_attribute)
+  if (!(ds.getDataType() == h5_type<T>()))
+    throw std::runtime_error("HDF5 dataset '" + name + "' does not hold the element type thixodem writes");
   const auto n = static_cast<std::size_t>(ds.getSpace().getSimpleExtentNpoints());
   if (n != expected)
     throw std::runtime_error("HDF5 dataset '" + name + "' has " + std::to_string(n) +
@@ -49,11 +53,7 @@ std::size_t dataset_size(const H5::Group& g, const std::string& name) {
   return static_cast<std::size_t>(g.openDataSet(name).getSpace().getSimpleExtentNpoints());
 }
 
-double read_double_attribute(const H5::H5Object& o, const std::string& name) {
-  double x = 0.0;
-  o.openAttribute(name).read(H5::PredType::NATIVE_DOUBLE, &x);
-  return x;
-}
+double read_double_attribute(const H5::H5Object& o, const std::string& name) { return read_number_attribute(o, name); }
 
 void append(std::vector<double>& out, const Vec3& v) {
   out.push_back(v.x());

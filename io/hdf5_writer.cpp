@@ -117,8 +117,16 @@ std::string read_string_attribute(const H5::H5Object& object, const std::string&
 }
 
 double read_number_attribute(const H5::H5Object& object, const std::string& name) {
+  const H5::Attribute a = object.openAttribute(name);
+  // the type write_attribute stores: a damaged header can give one whose bits reach past its
+  // bytes (HDF5 1.10 then converts bits from beyond the value) or a dataspace of many values
+  // (read() would write them all past `v`)
+  if (!(a.getDataType() == H5::PredType::NATIVE_DOUBLE))
+    throw std::runtime_error("HDF5 attribute '" + name + "' is not a number of the type thixodem writes (double)");
+  if (a.getSpace().getSimpleExtentNpoints() != 1)
+    throw std::runtime_error("HDF5 attribute '" + name + "' is not a single value");
   double v = 0.0;
-  object.openAttribute(name).read(H5::PredType::NATIVE_DOUBLE, &v);
+  a.read(H5::PredType::NATIVE_DOUBLE, &v);
   return v;
 }
 

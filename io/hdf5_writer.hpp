@@ -63,6 +63,8 @@ void write_provenance(H5::H5File& file, const std::string& scenario_text);
 
 std::vector<double> read_dataset(const H5::Group& group, const std::string& name);
 std::string read_string_attribute(const H5::H5Object& object, const std::string& name);
+// A double attribute as write_attribute stores it; std::runtime_error if it is another type or
+// not a single value (a damaged file).
 double read_number_attribute(const H5::H5Object& object, const std::string& name);
 
 // ---- virtual datasets: rows gathered from datasets in other files --------------------------
