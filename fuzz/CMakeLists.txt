@@ -22,3 +22,28 @@ foreach(target ${THIXODEM_FUZZ_TARGETS})
                          PROPERTIES ENVIRONMENT "ASAN_OPTIONS=allocator_may_return_null=1:max_allocation_size_mb=4096;OMP_NUM_THREADS=1")
   endif()
 endforeach()
+if(BUILD_TESTING)
+  # the checkpoint target reads its inputs from memory; this holds that reader to the file
+  # reader of `thixodem dem --restart` on the same corpus (same acceptance, state and messages)
+  add_executable(checkpoint_image_agreement checkpoint_image_agreement.cpp)
+  target_link_libraries(checkpoint_image_agreement PRIVATE thixodem_io thixodem_warnings)
+  set(agreement_test "fuzz corpus: fuzz_checkpoint read from memory and from its file gives the same checkpoint or the same error")
+  add_test(NAME "${agreement_test}" COMMAND checkpoint_image_agreement ${CMAKE_CURRENT_SOURCE_DIR}/corpus/fuzz_checkpoint)
+  set_tests_properties("${agreement_test}" PROPERTIES ENVIRONMENT
+                       "ASAN_OPTIONS=allocator_may_return_null=1:max_allocation_size_mb=4096;OMP_NUM_THREADS=1")
+  # inputs that only the checkpoint reader's address-space cap stops (io/dem_checkpoint.cpp,
+  # ReadMemoryCap): a damaged local heap whose free list loops makes libhdf5 1.10 allocate
+  # without end in small blocks. The cap is compiled out under ASan (its shadow memory needs the
+  # address space) and nothing else bounds small allocations there, so under THIXODEM_SANITIZE
+  # these would exhaust the machine's memory: replayed in the builds that have the cap only.
+  if(NOT THIXODEM_SANITIZE)
+    add_test(NAME "fuzz corpus: fuzz_checkpoint refuses the inputs that only the reader's memory cap stops"
+             COMMAND fuzz_checkpoint_replay ${CMAKE_CURRENT_SOURCE_DIR}/memory_cap_corpus/fuzz_checkpoint)
+    set_tests_properties("fuzz corpus: fuzz_checkpoint refuses the inputs that only the reader's memory cap stops"
+                         PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1" TIMEOUT 300)
+    add_test(NAME "fuzz corpus: the memory-cap inputs read from memory and from their file give the same error"
+             COMMAND checkpoint_image_agreement --refused ${CMAKE_CURRENT_SOURCE_DIR}/memory_cap_corpus/fuzz_checkpoint)
+    set_tests_properties("fuzz corpus: the memory-cap inputs read from memory and from their file give the same error"
+                         PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1" TIMEOUT 300)
+  endif()
+endif()

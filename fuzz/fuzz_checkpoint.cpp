@@ -1,48 +1,43 @@
 // libFuzzer target: checkpoint restore. The input is the bytes of a checkpoint file
 // (DIR/checkpoint.h5, io/dem_checkpoint.hpp; the corpus holds real ones to mutate). It is read
-// as `thixodem dem --restart` reads it; when that succeeds, the world of the scene it carries is
-// built (small scenes only), checked against it (dem::checkpoint_mismatch), restored and stepped.
-// Every input must end in an io::InputError (a damaged or foreign checkpoint), a
-// dem::SimulationError (a state that faults at a step), or a restored run; anything else is a
-// finding.
-#include <unistd.h>
+// as `thixodem dem --restart` reads it, from memory (io::read_dem_checkpoint_image: the same
+// reader and checks over an HDF5 file image, so no input is written to disk; the test
+// `fuzz corpus: fuzz_checkpoint read from memory …` holds it to the file reader on the corpus);
+// when that succeeds, the world of the scene it carries is built (small scenes only), checked
+// against it (dem::checkpoint_mismatch), restored and stepped. Every input must end in an
+// io::InputError (a damaged or foreign checkpoint), a dem::SimulationError (a state that faults
+// at a step), or a restored run; anything else is a finding.
+#include <H5public.h>
 
 #include <cstddef>
 #include <cstdint>
-#include <cstdio>
-#include <filesystem>
 #include <memory>
 #include <string>
 
 #include "dem/errors.hpp"
 #include "dem/world_checkpoint.hpp"
-#include "io/atomic_file.hpp"
 #include "io/dem_checkpoint.hpp"
 #include "io/input_error.hpp"
 #include "io/scene_dem.hpp"
 
-namespace {
-std::filesystem::path scratch_file() {
-  static const std::filesystem::path p = [] {
-    const std::filesystem::path dir = std::filesystem::temp_directory_path() /
-                                      ("thixodem-fuzz-checkpoint-" + std::to_string(::getpid()));
-    std::filesystem::create_directories(dir);
-    return dir / "checkpoint.h5";
-  }();
-  return p;
+// HDF5 allocates each open file's metadata cache (over 1 MB, zeroed) from its free list of that
+// structure, which by default keeps at most 64 KiB: every close returned it to malloc and every
+// open took fresh pages (under ASan a new mapping, faulted in page by page), most of an input's
+// time. Larger free-list limits keep the memory between inputs; what HDF5 reads and checks is
+// the same.
+extern "C" int LLVMFuzzerInitialize(int*, char***) {
+  H5set_free_list_limits(64 << 20, 16 << 20, 64 << 20, 16 << 20, 64 << 20, 16 << 20);
+  return 0;
 }
-}  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace thixodem;
-  const std::filesystem::path file = scratch_file();
-  io::write_file_checked(file, reinterpret_cast<const char*>(data), size);
   // the world of the last scene text seen, reused: a restore replaces its whole state (that is
   // what a bit-identical restart needs), and most inputs carry the same scene
   static std::string world_text;
   static std::unique_ptr<dem::World> world;
   try {
-    const io::DemCheckpoint c = io::read_dem_checkpoint(file);
+    const io::DemCheckpoint c = io::read_dem_checkpoint_image(data, size, "checkpoint.h5");
     if (!world || c.meta.scene_text != world_text) {
       world.reset();
       const io::DemScene scene = io::parse_dem_scene(c.meta.scene_text, "checkpoint scene");
@@ -53,7 +48,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     }
     if (!dem::checkpoint_mismatch(*world, c.world).empty()) return 0;
     world->restore(c.world);
-    world->advance(5);
+    // two steps reach every part of a step from the restored state (forces from the restored
+    // contacts and walls, the integration, the contact update, the neighbour list); more steps
+    // only repeat them
+    world->advance(2);
   } catch (const io::InputError&) {
   } catch (const dem::SimulationError&) {
     world.reset();  // a faulted world is not reused
