@@ -5,6 +5,10 @@
 #    the committed corpus fuzz/corpus/<name>/ (seeds from scenes/, the fuzzers' merged corpus,
 #    and every finding), a test of a few seconds.
 set(THIXODEM_FUZZ_TARGETS fuzz_kinetics_scenario fuzz_dem_scene fuzz_coupled_scene fuzz_checkpoint)
+set(THIXODEM_FUZZ_REPLAY_ENV
+    "ASAN_OPTIONS=allocator_may_return_null=1:max_allocation_size_mb=4096"
+    "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp:print_suppressions=0"
+    "OMP_NUM_THREADS=1")
 foreach(target ${THIXODEM_FUZZ_TARGETS})
   if(THIXODEM_FUZZ)
     add_executable(${target} ${target}.cpp)
@@ -17,9 +21,10 @@ foreach(target ${THIXODEM_FUZZ_TARGETS})
     add_test(NAME "fuzz corpus: ${target} ends every committed input in a result or an input error"
              COMMAND ${target}_replay ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${target})
     # under THIXODEM_SANITIZE a damaged file's huge allocations inside libhdf5 fail as a plain
-    # malloc would (the reader's address-space cap is off under ASan)
+    # malloc would (the reader's address-space cap is off under ASan), and LeakSanitizer skips
+    # what libhdf5 itself leaks when it fails to open a damaged file (fuzz/lsan.supp)
     set_tests_properties("fuzz corpus: ${target} ends every committed input in a result or an input error"
-                         PROPERTIES ENVIRONMENT "ASAN_OPTIONS=allocator_may_return_null=1:max_allocation_size_mb=4096;OMP_NUM_THREADS=1")
+                         PROPERTIES ENVIRONMENT "${THIXODEM_FUZZ_REPLAY_ENV}")
   endif()
 endforeach()
 if(BUILD_TESTING)
@@ -29,18 +34,14 @@ if(BUILD_TESTING)
   target_link_libraries(checkpoint_image_agreement PRIVATE thixodem_io thixodem_warnings)
   set(agreement_test "fuzz corpus: fuzz_checkpoint read from memory and from its file gives the same checkpoint or the same error")
   add_test(NAME "${agreement_test}" COMMAND checkpoint_image_agreement ${CMAKE_CURRENT_SOURCE_DIR}/corpus/fuzz_checkpoint)
-  set_tests_properties("${agreement_test}" PROPERTIES ENVIRONMENT
-                       "ASAN_OPTIONS=allocator_may_return_null=1:max_allocation_size_mb=4096;OMP_NUM_THREADS=1")
+  set_tests_properties("${agreement_test}" PROPERTIES ENVIRONMENT "${THIXODEM_FUZZ_REPLAY_ENV}")
   # inputs that only the checkpoint reader's address-space cap stops (io/dem_checkpoint.cpp,
   # ReadMemoryCap): a damaged local heap whose free list loops makes libhdf5 1.10 allocate
   # without end in small blocks. The cap is compiled out under ASan (its shadow memory needs the
   # address space) and nothing else bounds small allocations there, so under THIXODEM_SANITIZE
   # these would exhaust the machine's memory: replayed in the builds that have the cap only.
+  # (both readers: the in-memory one is the fuzz target's, and a refused input is never stepped)
   if(NOT THIXODEM_SANITIZE)
-    add_test(NAME "fuzz corpus: fuzz_checkpoint refuses the inputs that only the reader's memory cap stops"
-             COMMAND fuzz_checkpoint_replay ${CMAKE_CURRENT_SOURCE_DIR}/memory_cap_corpus/fuzz_checkpoint)
-    set_tests_properties("fuzz corpus: fuzz_checkpoint refuses the inputs that only the reader's memory cap stops"
-                         PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1" TIMEOUT 300)
     add_test(NAME "fuzz corpus: the memory-cap inputs read from memory and from their file give the same error"
              COMMAND checkpoint_image_agreement --refused ${CMAKE_CURRENT_SOURCE_DIR}/memory_cap_corpus/fuzz_checkpoint)
     set_tests_properties("fuzz corpus: the memory-cap inputs read from memory and from their file give the same error"
