@@ -35,16 +35,19 @@ if(BUILD_TESTING)
   set(agreement_test "fuzz corpus: fuzz_checkpoint read from memory and from its file gives the same checkpoint or the same error")
   add_test(NAME "${agreement_test}" COMMAND checkpoint_image_agreement ${CMAKE_CURRENT_SOURCE_DIR}/corpus/fuzz_checkpoint)
   set_tests_properties("${agreement_test}" PROPERTIES ENVIRONMENT "${THIXODEM_FUZZ_REPLAY_ENV}")
-  # inputs that only the checkpoint reader's address-space cap stops (io/dem_checkpoint.cpp,
-  # ReadMemoryCap): a damaged local heap whose free list loops makes libhdf5 1.10 allocate
-  # without end in small blocks. The cap is compiled out under ASan (its shadow memory needs the
-  # address space) and nothing else bounds small allocations there, so under THIXODEM_SANITIZE
-  # these would exhaust the machine's memory: replayed in the builds that have the cap only.
-  # (both readers: the in-memory one is the fuzz target's, and a refused input is never stepped)
+  # inputs replayed only in builds without THIXODEM_SANITIZE (fuzz/corpus_without_asan/):
+  #  - a damaged local heap whose free list loops makes libhdf5 1.10 allocate without end in
+  #    small blocks; only the checkpoint reader's address-space cap stops it (io/dem_checkpoint.cpp,
+  #    ReadMemoryCap), which is compiled out under ASan (its shadow memory needs the address
+  #    space), where nothing else bounds small allocations: it would exhaust the machine's memory;
+  #  - a damaged group that libhdf5 refuses after some 10 s of small allocations under ASan
+  #    (0.1 s without), as long as the fuzzers' hang limit: kept out of their seed corpus.
+  # Both readers must refuse them (the in-memory one is the fuzz target's; a refused input is
+  # never stepped).
   if(NOT THIXODEM_SANITIZE)
-    add_test(NAME "fuzz corpus: the memory-cap inputs read from memory and from their file give the same error"
-             COMMAND checkpoint_image_agreement --refused ${CMAKE_CURRENT_SOURCE_DIR}/memory_cap_corpus/fuzz_checkpoint)
-    set_tests_properties("fuzz corpus: the memory-cap inputs read from memory and from their file give the same error"
-                         PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1" TIMEOUT 300)
+    add_test(NAME "fuzz corpus: the inputs replayed without ASan are refused alike from memory and from their file"
+             COMMAND checkpoint_image_agreement --refused ${CMAKE_CURRENT_SOURCE_DIR}/corpus_without_asan/fuzz_checkpoint)
+    set_tests_properties("fuzz corpus: the inputs replayed without ASan are refused alike from memory and from their file"
+                         PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1" TIMEOUT 600)
   endif()
 endif()
