@@ -37,7 +37,8 @@
 
 namespace thixodem::io {
 
-inline constexpr int dem_checkpoint_format_version = 2;
+// 3: the contact laws carry the rolling resistance (7 values), the lists their rolling moments.
+inline constexpr int dem_checkpoint_format_version = 3;
 
 struct DemCheckpointMeta {
   std::string scene_text, scene_source, scene_name;

@@ -406,8 +406,15 @@ def _deviations(a, cfg, runs, results):
         "- **The radii reading.** Table 3's sizes are read as radii (physics-audit convention 5; §3.2 says "
         "diameters, which would give 29 cm³ of solid for a 261 cm³ cone); neither reading fits the paper's "
         "counts.",
-        "- **No rolling resistance.** Spheres on a flat frictional table roll without end; the deposit's edge "
-        "sheds strays (counted, not measured; §8.2, §8.5).",
+        "- **Rolling resistance is the project's, not the paper's.** Without it spheres on a flat frictional "
+        "table roll without end; the scenes carry `rolling_friction = 0.3`, fitted to series 1 right after "
+        "mixing (docs/DEM.md \"Rolling resistance\", docs/CALIBRATION.md §8).",
+        "- **The spread does not respond to the rest time.** The kinetics flocculate a fresh sample within the "
+        "first 0.1 s of the slump (x_f 0 → 0.21 in 0.05 s), and every bond breaks in every macro step of a "
+        "flow (a flowing neighbour pair stretches a bond far beyond Table 4's strengths before the planner "
+        "re-makes it), so fresh and rested cones give the same frictional heap; rolling resistance 0.05–0.49, "
+        "bond strengths up to 100 × and particle friction 0.2–0.6 moved the spread by less than 10 % "
+        "(docs/CALIBRATION.md §8, docs/COUPLING.md §8.5).",
         "- **Unit readings.** `si` is audit convention 1; `paper-table` the paper's table units "
         "(docs/KINETICS.md): the trends are marked per reading, and a trend counts as reproduced when one "
         "reading reproduces it.",
