@@ -62,6 +62,13 @@ inline WorldConfig quiet_config(double dt, Vec3 lo = Vec3::Constant(-0.1), Vec3 
   return c;
 }
 
+// As quiet_config, with gravity g.
+inline WorldConfig gravity_config(double dt, const Vec3& g, Vec3 lo, Vec3 hi) {
+  WorldConfig c = quiet_config(dt, lo, hi);
+  c.gravity = g;
+  return c;
+}
+
 inline Vec3 total_momentum(const World& w) {
   Vec3 p = Vec3::Zero();
   const auto& P = w.particles();

@@ -6,13 +6,6 @@
 using namespace thixodem::dem;
 using namespace dem_test;
 
-namespace {
-WorldConfig gravity_config(double dt, const Vec3& g, Vec3 lo, Vec3 hi) {
-  WorldConfig c = quiet_config(dt, lo, hi);
-  c.gravity = g;
-  return c;
-}
-}  // namespace
 
 TEST_CASE("sliding sphere: kinetic friction decelerates at f·g, then rolls at 5/7 of v0") {
   const double r = 2.0e-3, m = mass_of(r), g = 9.81, mu = 0.4;

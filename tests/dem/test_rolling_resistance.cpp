@@ -13,12 +13,6 @@ using namespace thixodem::dem;
 using namespace dem_test;
 
 namespace {
-WorldConfig gravity_config(double dt, const Vec3& g, Vec3 lo, Vec3 hi) {
-  WorldConfig c = quiet_config(dt, lo, hi);
-  c.gravity = g;
-  return c;
-}
-
 ContactParams with_rolling(ContactParams p, double mu_r) {
   p.rolling_friction = mu_r;
   return p;
