@@ -71,6 +71,19 @@ struct PassAccum {
   std::uint32_t* candidate_owner;  // their owners
 };
 
+// The rolling moment on i of listed pair e (i, j) in contact with normal force f_n
+// (dem/contact_law_rolling.hpp); −(mx, my, mz) acts on j.
+inline void pair_rolling_moment(const PassData& d, std::uint32_t e, std::uint32_t i, std::uint32_t j,
+                                double nx, double ny, double nz, double f_n, bool touching_before,
+                                double& mx, double& my, double& mz) {
+  const double ri = d.r[i], rj = d.r[j];
+  const Vec3& wi = d.w[i];
+  const Vec3& wj = d.w[j];
+  rolling_resistance(nx, ny, nz, wi.x() - wj.x(), wi.y() - wj.y(), wi.z() - wj.z(), ri * rj / (ri + rj),
+                     rolling_inertia(d.m[i], ri, d.m[j], rj), f_n, d.pp, d.dt, touching_before,
+                     d.pair_roll[e].data(), mx, my, mz);
+}
+
 // Particles are processed in blocks: sweep 1 collects the touching pairs of a whole block
 // (branch-free), sweep 2 computes their geometry in one flat loop of short independent
 // iterations (the out-of-order core overlaps the sqrt/div chains of consecutive contacts),
@@ -194,14 +207,8 @@ void pass_range(const PassData& d, std::size_t begin, std::size_t end, Vec3* F, 
       double tiy = -arm_i * cy;
       double tiz = -arm_i * cz;
       if (d.pp.mu_r > 0.0) {  // the same for every pair of a run: a branch always predicted
-        const std::uint32_t j = d.pair_j[e];
-        const double ri = d.r[i], rj = d.r[j];
-        const Vec3& wi = d.w[i];
-        const Vec3& wj = d.w[j];
         double mx, my, mz;
-        rolling_resistance(nx, ny, nz, wi.x() - wj.x(), wi.y() - wj.y(), wi.z() - wj.z(),
-                           ri * rj / (ri + rj), rolling_inertia(d.m[i], ri, d.m[j], rj), f_n, d.pp,
-                           d.dt, touching_before, d.pair_roll[e].data(), mx, my, mz);
+        pair_rolling_moment(d, e, i, d.pair_j[e], nx, ny, nz, f_n, touching_before, mx, my, mz);
         tix += mx;
         tiy += my;
         tiz += mz;
@@ -250,12 +257,8 @@ void pass_range(const PassData& d, std::size_t begin, std::size_t end, Vec3* F, 
           load.torque_j = Vec3(-arm_j * cx, -arm_j * cy, -arm_j * cz);
           load.torque_i = Vec3(-arm_i * cx, -arm_i * cy, -arm_i * cz);
           if (d.pp.mu_r > 0.0) {
-            const double ri = d.r[i], rj = d.r[j];
-            const Vec3 wr = d.w[i] - d.w[j];
             Vec3 M;
-            rolling_resistance(nx, ny, nz, wr.x(), wr.y(), wr.z(), ri * rj / (ri + rj),
-                               rolling_inertia(d.m[i], ri, d.m[j], rj), f_n, d.pp, d.dt,
-                               touching_before, d.pair_roll[e].data(), M.x(), M.y(), M.z());
+            pair_rolling_moment(d, e, i, j, nx, ny, nz, f_n, touching_before, M.x(), M.y(), M.z());
             load.torque_i += M;
             load.torque_j -= M;
           }

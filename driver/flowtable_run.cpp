@@ -51,6 +51,14 @@ SpreadMeasurement measure(const dem::World& w, const io::CoupledScene& s, double
   return m;
 }
 
+// The height of the sample's highest particle top, m.
+double sample_top_m(const dem::World& w) {
+  const auto& p = w.particles();
+  double top = 0.0;
+  for (std::size_t i = 0; i < p.size(); ++i) top = std::max(top, p.x[i].z() + p.radius[i]);
+  return top;
+}
+
 }  // namespace
 
 const char* to_string(FlowPhase p) {
@@ -218,10 +226,8 @@ FlowTableRow FlowTableTest::rest_unit() {
   row.macro = rest_s > 0.0 ? sample_.rest(rest_s) : sample_.reclassify_now();
   // at most until the rim clears the settled column (its highest particle top plus a particle
   // diameter); macro_unit ends it earlier once the rim clears the sample as it stands then
-  double top = 0.0;
-  const auto& p = w.particles();
-  for (std::size_t i = 0; i < p.size(); ++i) top = std::max(top, p.x[i].z() + p.radius[i]);
-  p_.lift_height_m = scene_.cone.lift_height_m > 0.0 ? scene_.cone.lift_height_m : top + 2.0 * scene_.sample.r_max_m;
+  p_.lift_height_m = scene_.cone.lift_height_m > 0.0 ? scene_.cone.lift_height_m
+                                                      : sample_top_m(w) + 2.0 * scene_.sample.r_max_m;
   p_.lift_start_dem_s = w.time_s();
   FlowTableOutcome& a = p_.at_lift;
   a.x_h = row.macro.x_h;
@@ -280,10 +286,7 @@ FlowTableRow FlowTableTest::macro_unit() {
     // The lift ends once the rim clears the sample as it stands now (its highest particle top
     // plus a particle diameter): the settled column falls out of the cone as it rises, and
     // lifting an empty cone on to the settled column's height changes nothing but the cost.
-    double top = 0.0;
-    const auto& p = w.particles();
-    for (std::size_t i = 0; i < p.size(); ++i) top = std::max(top, p.x[i].z() + p.radius[i]);
-    if (row.cone_lift_m > top + 2.0 * scene_.sample.r_max_m && row.cone_lift_m < p_.lift_height_m)
+    if (row.cone_lift_m > sample_top_m(w) + 2.0 * scene_.sample.r_max_m && row.cone_lift_m < p_.lift_height_m)
       p_.lift_height_m = row.cone_lift_m;
   }
   const double end_of_motion = drops_end_s();
@@ -582,12 +585,7 @@ FlowTableRunResult run_flow_table_run(const io::CoupledScene& scene_in, const Fl
     info.particles = world.particles().size();
     info.threads = world.threads();
     info.collar_height_mm = a->geometry.collar_height_m * 1e3;
-    if (!resume && k == 0) {
-      double top = 0.0;
-      for (std::size_t i = 0; i < world.particles().size(); ++i)
-        top = std::max(top, world.particles().x[i].z() + world.particles().radius[i]);
-      info.settled_top_mm = top * 1e3;
-    }
+    if (!resume && k == 0) info.settled_top_mm = sample_top_m(world) * 1e3;
 
     // outputs (with a directory): the DEM's files, the spread's series, checkpoints
     std::unique_ptr<io::DemOutput> out;

@@ -5,6 +5,7 @@
 #include <numbers>
 #include <sstream>
 
+#include "io/contact_ranges.hpp"
 #include "io/input_error.hpp"
 #include "io/scenario_kinetics.hpp"
 #include "io/scene_dem.hpp"
@@ -31,18 +32,14 @@ SeriesDefaults series_defaults(int series) {
 
 dem::ContactParams contact_or(TableReader& t, const dem::ContactParams& d) {
   const NumberRange stiff = NumberRange::positive().described_as("a stiffness > 0 (N/m)");
-  const NumberRange damping =
-      NumberRange{0.0, true, 1.0, false, {}}.described_as("a fraction of critical damping in [0, 1)");
+  const NumberRange damping = damping_fraction();
   dem::ContactParams p;
   p.k_n = t.number_or("k_n_N_per_m", d.k_n, stiff);
   p.k_s = t.number_or("k_s_N_per_m", d.k_s, stiff);
   p.C_n = t.number_or("C_n", d.C_n, damping);
   p.C_s = t.number_or("C_s", d.C_s, damping);
   p.friction = t.number_or("friction", d.friction, NumberRange::non_negative());
-  // dem/contact_law_rolling.hpp; above 1 the moment could exceed R* f_n (io/scene_dem.cpp)
-  p.rolling_friction = t.number_or(
-      "rolling_friction", d.rolling_friction,
-      NumberRange{0.0, true, 1.0, true, {}}.described_as("a rolling resistance coefficient in [0, 1] (0: none)"));
+  p.rolling_friction = t.number_or("rolling_friction", d.rolling_friction, rolling_friction_range());
   p.rolling_damping = t.number_or("rolling_damping", d.rolling_damping, damping);
   t.finish();
   return p;

@@ -9,6 +9,7 @@
 #include <regex>
 #include <set>
 
+#include "io/contact_ranges.hpp"
 #include "io/hdf5_writer.hpp"
 #include "io/toml_reader.hpp"
 
@@ -28,21 +29,6 @@ std::string fmt(double x) {
   char b[32];
   std::snprintf(b, sizeof b, "%.6g", x);
   return b;
-}
-
-// C_n, C_s: fractions of critical damping; the engine's stability limit (dem/timestep.hpp) is
-// derived for 0 <= C < 1 (an over-damped contact never rebounds).
-NumberRange damping_fraction() {
-  return NumberRange{0.0, true, 1.0, false, {}}.described_as(
-      "a fraction of critical damping in [0, 1)");
-}
-
-// μ_r of the rolling resistance (dem/contact_law_rolling.hpp): above 1 the rolling moment could
-// exceed the moment R* f_n of the normal force about the contact's edge, which no physical
-// contact resists.
-NumberRange rolling_friction_range() {
-  return NumberRange{0.0, true, 1.0, true, {}}.described_as(
-      "a rolling resistance coefficient in [0, 1] (0: none)");
 }
 
 dem::ContactParams read_contact(TableReader& t) {

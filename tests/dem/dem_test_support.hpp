@@ -7,6 +7,7 @@
 #include <numbers>
 
 #include "dem/packing.hpp"
+#include "dem/rng.hpp"
 #include "dem/walls.hpp"
 #include "dem/world.hpp"
 
@@ -36,6 +37,23 @@ inline thixodem::dem::PackingSpec box_packing(std::size_t count, double r_min, d
   spec.region.box_min = Vec3(-half_width, -half_width, 0.0);
   spec.region.box_max = Vec3(half_width, half_width, height);
   return spec;
+}
+
+// 150 spheres packed loosely in a 30 mm cube, random velocities and spins, no gravity, no walls.
+inline void add_cloud(World& w, std::uint64_t seed) {
+  thixodem::dem::PackingSpec spec;
+  spec.count = 150;
+  spec.r_min = 1.5e-3;
+  spec.r_max = 3.0e-3;
+  spec.seed = seed;
+  spec.region.box_min = Vec3::Constant(-0.015);
+  spec.region.box_max = Vec3::Constant(0.015);
+  thixodem::dem::Rng rng(seed + 7);
+  for (const auto& s : thixodem::dem::random_loose_packing(spec)) {
+    const Vec3 v(rng.uniform(-0.2, 0.2), rng.uniform(-0.2, 0.2), rng.uniform(-0.2, 0.2));
+    const Vec3 om(rng.uniform(-50, 50), rng.uniform(-50, 50), rng.uniform(-50, 50));
+    w.add_particle(s.x, s.radius, rho_s1, v - 0.5 * s.x.norm() * Vec3::UnitX(), om);
+  }
 }
 
 // The floor z = 0 and four side planes at |x|, |y| = half_width facing inwards.

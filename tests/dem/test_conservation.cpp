@@ -9,24 +9,6 @@
 using namespace thixodem::dem;
 using namespace dem_test;
 
-namespace {
-// 150 spheres packed loosely in a 30 mm cube, random velocities and spins, no gravity, no walls.
-void add_cloud(World& w, std::uint64_t seed) {
-  PackingSpec spec;
-  spec.count = 150;
-  spec.r_min = 1.5e-3;
-  spec.r_max = 3.0e-3;
-  spec.seed = seed;
-  spec.region.box_min = Vec3::Constant(-0.015);
-  spec.region.box_max = Vec3::Constant(0.015);
-  Rng rng(seed + 7);
-  for (const auto& s : random_loose_packing(spec)) {
-    const Vec3 v(rng.uniform(-0.2, 0.2), rng.uniform(-0.2, 0.2), rng.uniform(-0.2, 0.2));
-    const Vec3 om(rng.uniform(-50, 50), rng.uniform(-50, 50), rng.uniform(-50, 50));
-    w.add_particle(s.x, s.radius, rho_s1, v - 0.5 * s.x.norm() * Vec3::UnitX(), om);
-  }
-}
-}  // namespace
 
 TEST_CASE("closed cloud: linear and angular momentum are conserved through many collisions") {
   const ContactParams p{1200.0, 200.0, 0.3, 0.1, 0.4};

@@ -159,19 +159,7 @@ TEST_CASE("sphere on an incline: held below tan(theta) = mu_r, rolls above at 5/
 TEST_CASE("closed cloud with rolling resistance: momentum and angular momentum conserved, energy only lost") {
   const ContactParams p = with_rolling(ContactParams{1200.0, 200.0, 0.3, 0.1, 0.4}, 0.3);
   World w(quiet_config(2e-5, Vec3::Constant(-0.2), Vec3::Constant(0.2)), p, p);
-  PackingSpec spec;
-  spec.count = 150;
-  spec.r_min = 1.5e-3;
-  spec.r_max = 3.0e-3;
-  spec.seed = 21;
-  spec.region.box_min = Vec3::Constant(-0.015);
-  spec.region.box_max = Vec3::Constant(0.015);
-  Rng rng(29);
-  for (const auto& s : random_loose_packing(spec)) {
-    const Vec3 v(rng.uniform(-0.2, 0.2), rng.uniform(-0.2, 0.2), rng.uniform(-0.2, 0.2));
-    const Vec3 om(rng.uniform(-50, 50), rng.uniform(-50, 50), rng.uniform(-50, 50));
-    w.add_particle(s.x, s.radius, rho_s1, v - 0.5 * s.x.norm() * Vec3::UnitX(), om);
-  }
+  add_cloud(w, 21);
   w.initialize();
   const Vec3 p0 = total_momentum(w);
   const Vec3 L0 = staggered_angular_momentum(w);
