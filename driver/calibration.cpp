@@ -277,7 +277,8 @@ CalibrationResult run_calibration(const io::CalibrationSpec& spec, EnsemblePool&
 std::string calibrated_scene_text(const io::CalibrationSpec& spec, const CalibrationResult& result, const std::string& note) {
   const CalibrationPoint& best = result.points.at(result.best);
   std::vector<io::MarkedValue> values;
-  for (std::size_t i = 0; i < spec.free.size(); ++i) values.push_back({spec.free[i].key, best.values[i]});
+  for (std::size_t i = 0; i < spec.free.size(); ++i)
+    for (const std::string& key : io::free_keys(spec.free[i])) values.push_back({key, best.values[i]});
   std::string header = "# Calibrated scene: " + spec.base_scene_source + " with the values of evaluation " +
                        std::to_string(best.index) + " of " + spec.source_name + " (" + result.stop_reason +
                        "; objective " + short_num(best.objective) + "). Changed lines are marked \"# " + note + "\".\n";
@@ -314,7 +315,7 @@ std::string calibration_json(const io::CalibrationSpec& spec, const CalibrationR
   j["ranks"] = result.ranks;
   json free = json::array();
   for (const auto& f : spec.free)
-    free.push_back({{"key", f.key}, {"mode", f.mode == io::FreeMode::scale ? "scale" : "absolute"}, {"lower", f.lower},
+    free.push_back({{"key", f.key}, {"also", f.also}, {"mode", f.mode == io::FreeMode::scale ? "scale" : "absolute"}, {"lower", f.lower},
                     {"upper", f.upper}, {"start", f.start}, {"base_value", f.base_value ? json(*f.base_value) : json()}});
   j["free"] = free;
   json targets = json::array();

@@ -14,8 +14,8 @@ dem::BondLaw bond_law_for(const io::CoupledScene& s, double x_f) {
   dem::BondLaw law;
   law.k_n = k.k_nt_N_per_m;
   law.k_s = k.k_st_N_per_m;
-  law.sigma_c = s.bonds.sigma_c_Pa;
-  law.tau_c = s.bonds.tau_c_Pa;
+  law.sigma_c = s.bonds.strength_scale * s.bonds.sigma_c_Pa;
+  law.tau_c = s.bonds.strength_scale * s.bonds.tau_c_Pa;
   law.radius_coefficient = s.bonds.radius_factor;
   return law;
 }

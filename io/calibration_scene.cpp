@@ -312,6 +312,12 @@ const char* to_string(OptimiserMethod m) {
   return m == OptimiserMethod::bobyqa ? "bobyqa" : "neldermead";
 }
 
+std::vector<std::string> free_keys(const FreeParameter& p) {
+  std::vector<std::string> keys{p.key};
+  keys.insert(keys.end(), p.also.begin(), p.also.end());
+  return keys;
+}
+
 CalibrationSpec read_calibration(const fs::path& file) {
   const TomlDocument doc = TomlDocument::from_file(file);  // unreadable / syntax -> InputError
   return parse_calibration(doc.text(), file.string(), file.has_parent_path() ? file.parent_path() : fs::path("."));
@@ -343,7 +349,10 @@ CalibrationSpec parse_calibration(std::string text, std::string source_name, con
   spec.evaluator_line = root.line_of("evaluator");
 
   // [[free]]
-  for (TableReader f : root.tables("free")) {
+  const std::vector<TableReader> frees = root.tables("free");
+  const toml::array* raw_frees = raw["free"].as_array();
+  for (std::size_t i = 0; i < frees.size(); ++i) {
+    TableReader f = frees[i];
     FreeParameter p;
     p.line = f.line();
     p.key = f.string("key");
@@ -370,8 +379,36 @@ CalibrationSpec parse_calibration(std::string text, std::string source_name, con
     p.lower_line = f.line_of("lower");
     p.upper_line = f.line_of("upper");
     p.start_line = f.line_of("start");
+    f.allow({"also"});
+    if (f.has("also")) {
+      const toml::array* also = raw_frees->get(i)->as_table()->get("also")->as_array();
+      if (!also || also->empty())
+        f.fail("also", "expected a non-empty array of scene keys, e.g. also = [\"contact.wall.rolling_friction\"]");
+      if (p.mode != FreeMode::absolute)
+        f.fail("also", "only a free value with mode = \"absolute\" can set other keys to the same value");
+      for (const toml::node& k : *also) {
+        const auto name = k.value<std::string>();
+        if (!name) f.fail("also", "expected scene keys as strings, got " + describe_toml_value(k));
+        ScenePath also_path;
+        try {
+          also_path = parse_scene_path(*name);
+        } catch (const std::invalid_argument& e) {
+          f.fail("also", e.what());
+        }
+        const toml::node* also_node = find_scene_value(base_table, also_path);
+        if (also_node && !number_of(also_node))
+          f.fail("also", "the base scene sets '" + *name + "' to " + describe_toml_value(*also_node) + "; only numbers are calibrated");
+        if (*name == p.key || std::find(p.also.begin(), p.also.end(), *name) != p.also.end())
+          f.fail("also", "'" + *name + "' is named twice in this free value");
+        p.also.push_back(*name);
+      }
+    }
     for (const FreeParameter& q : spec.free)
-      if (q.key == p.key) f.fail("key", "'" + p.key + "' is already free (line " + std::to_string(q.line) + ")");
+      for (const std::string& mine : free_keys(p))
+        for (const std::string& theirs : free_keys(q))
+          if (mine == theirs)
+            f.fail(mine == p.key ? "key" : "also",
+                   "'" + mine + "' is already free (line " + std::to_string(q.line) + ")");
     f.finish();
     spec.free.push_back(p);
   }
@@ -399,7 +436,9 @@ CalibrationSpec parse_calibration(std::string text, std::string source_name, con
           c.fail("set", e.what());
         }
         for (const FreeParameter& fp : spec.free)
-          if (fp.key == key) c.fail("set", "'" + key + "' is a free value (line " + std::to_string(fp.line) + "); a condition cannot set it");
+          for (const std::string& free_key : free_keys(fp))
+            if (free_key == key)
+              c.fail("set", "'" + key + "' is a free value (line " + std::to_string(fp.line) + "); a condition cannot set it");
         cond.set.push_back({key, clone_toml_node(v)});
       }
     }
@@ -464,7 +503,8 @@ std::vector<SceneEdit> run_edits(const CalibrationSpec& spec, const std::vector<
                                  std::size_t condition, int repeat) {
   std::vector<SceneEdit> edits;
   for (std::size_t i = 0; i < spec.free.size(); ++i)
-    edits.push_back(number_edit(spec.free[i].key, spec.free[i].scene_value(p.at(i))));
+    for (const std::string& key : free_keys(spec.free[i]))
+      edits.push_back(number_edit(key, spec.free[i].scene_value(p.at(i))));
   const auto& c = spec.conditions.at(condition);
   edits.insert(edits.end(), c.set.begin(), c.set.end());
   if (spec.repeats.count > 1)

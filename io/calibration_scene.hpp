@@ -8,7 +8,8 @@
 //
 //   base_scene = "../paper/series1.toml"   # relative to the calibration file
 //   evaluator  = "kinetics"                # driver/evaluation.hpp: which run gives the numbers
-//   [[free]]     key = "mortar.kappa", mode = "scale" | "absolute", lower, upper, start
+//   [[free]]     key = "mortar.kappa", mode = "scale" | "absolute", lower, upper, start,
+//                also = ["..."] (absolute only: other keys that take the same value)
 //   [[condition]] name = "rest 10 min", set = { "schedule" = [...], "rest_min" = [10] }
 //   [[target]]   condition, observable, value, tolerance, source
 //   [repeats]    count, seed_key            (the same point with other seeds: noise)
@@ -90,6 +91,9 @@ enum class FreeMode { absolute, scale };
 // "absolute", factors on the base scene's value for "scale".
 struct FreeParameter {
   std::string key;
+  // Other scene keys set to the same value at every point (one physical value written in two
+  // places, e.g. the rolling resistance of the particles and of the walls). Absolute mode only.
+  std::vector<std::string> also;
   FreeMode mode = FreeMode::absolute;
   double lower = 0.0, upper = 0.0, start = 0.0;
   std::optional<double> base_value;  // the base scene's value of the key (absent: not set there)
@@ -99,6 +103,9 @@ struct FreeParameter {
   // The scene value for an optimiser coordinate p (mode units).
   double scene_value(double p) const { return mode == FreeMode::scale ? p * *base_value : p; }
 };
+
+// The scene keys a free value sets: its key, then `also` in the file's order.
+std::vector<std::string> free_keys(const FreeParameter& p);
 
 struct CalibrationCondition {
   std::string name;

@@ -205,6 +205,9 @@ CoupledScene parse_coupled_scene(const std::string& text, const std::string& sou
     s.bonds.radius_factor = t->number_or(
         "radius_factor", s.bonds.radius_factor,
         NumberRange{0.0, false, 1.0, true, "a bond-radius coefficient l in (0, 1]"});
+    s.bonds.strength_scale = t->number_or(
+        "strength_scale", s.bonds.strength_scale,
+        NumberRange{0.0, false, 1e6, true, "a factor on sigma_c_Pa and tau_c_Pa in (0, 1e6]"});
     t->finish();
   }
   if (flow)

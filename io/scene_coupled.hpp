@@ -8,7 +8,8 @@
 //   [mortar]       kinetic overrides, the keys of a kinetics scenario's [mortar] (docs/SCENARIO.md)
 //   [sample]       particles, r_min_mm, r_max_mm, density_kg_per_m3, fill_solid_fraction
 //   [contact.particle], [contact.wall]   k_n_N_per_m, k_s_N_per_m, C_n, C_s, friction
-//   [bonds]        sigma_c_Pa, tau_c_Pa, radius_factor (Table 4: σ_c, τ_c, l); the stiffnesses
+//   [bonds]        sigma_c_Pa, tau_c_Pa, radius_factor (Table 4: σ_c, τ_c, l), strength_scale
+//                  (a calibrated factor on both strengths, default 1); the stiffnesses
 //                  follow Eqs 16–17 from [mortar]'s k_n0/k_s0/dk_n/dk_s
 //   [beaker]       inner_diameter_mm
 //   [rotor]        diameter_mm, thickness_mm, elements, immersion_mm (disc mid-plane below the
@@ -64,6 +65,9 @@ struct BondSpec {
   double sigma_c_Pa = 550.0;   // Table 4
   double tau_c_Pa = 22.0;      // Table 4
   double radius_factor = 0.5;  // Table 4: l
+  // A factor on σ_c and τ_c together, so that a calibration moves the bonds' strength while the
+  // scene keeps Table 4's values and their ratio visible (docs/CALIBRATION.md §8).
+  double strength_scale = 1.0;
 };
 
 struct BeakerSpec {

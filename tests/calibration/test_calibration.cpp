@@ -11,6 +11,8 @@
 #include <sstream>
 #include <string>
 
+#include <nlohmann/json.hpp>
+
 #include "driver/calibration.hpp"
 #include "driver/evaluation.hpp"
 #include "io/calibration_scene.hpp"
@@ -226,6 +228,54 @@ TEST_CASE("calibration loop: finds the known minimum of an analytic objective, e
   CHECK(has(scene, "# the analytic scene\na = "));
   CHECK(has(scene, "  # calibrated (test): was 0.5; first\nb = "));
   CHECK(has(scene, "  # calibrated (test): was -0.5; second\n"));
+}
+
+TEST_CASE("calibration: a free value with `also` sets every named key to the same value") {
+  register_analytic_evaluator();
+  const fs::path d = scratch("also");
+  write(d / "scene.toml", "a = 0.5   # first\nb = -0.5  # second\n");
+  // f1 = a + b = 2 a when b follows a: the target f1 = 4 is met at a = b = 2 exactly
+  write(d / "calibration.toml",
+        "base_scene = \"scene.toml\"\nevaluator = \"test-analytic\"\n"
+        "[[free]]\nkey = \"a\"\nalso = [\"b\"]\nmode = \"absolute\"\nlower = -5\nupper = 5\nstart = 0\n"
+        "[[target]]\nobservable = \"f1\"\nvalue = 4\ntolerance = 1e-4\nsource = \"by hand\"\n"
+        "[optimiser]\nmax_evaluations = 100\nxtol_rel = 1e-9\n");
+  const io::CalibrationSpec spec = io::read_calibration(d / "calibration.toml");
+  REQUIRE(spec.free.size() == 1);
+  CHECK(io::free_keys(spec.free[0]) == std::vector<std::string>{"a", "b"});
+  const std::vector<io::SceneEdit> edits = io::run_edits(spec, {1.25}, 0, 0);
+  const std::string edited = io::edit_scene_text(spec.base_scene_text, edits);
+  CHECK(has(edited, "a = 1.25"));
+  CHECK(has(edited, "b = 1.25"));
+  auto pool = driver::make_serial_pool(driver::run_evaluation_job);
+  const driver::CalibrationResult r = driver::run_calibration(spec, *pool, driver::CalibrationOptions{});
+  const auto& best = r.points[r.best];
+  CHECK(best.within_tolerance());
+  CHECK(best.values[0] == Approx(2.0).margin(1e-3));
+  const std::string scene = driver::calibrated_scene_text(spec, r, "calibrated (test)");
+  CHECK(has(scene, "  # calibrated (test): was 0.5; first\nb = "));
+  CHECK(has(scene, "  # calibrated (test): was -0.5; second\n"));
+  const auto json = nlohmann::json::parse(driver::calibration_json(spec, r));
+  CHECK(json["free"][0]["also"] == nlohmann::json::array({"b"}));
+
+  // its errors: scale mode, a key named twice, a key another free value already sets, not a number
+  const std::string head = "base_scene = \"scene.toml\"\nevaluator = \"test-analytic\"\n";
+  const std::string target = "[[target]]\nobservable = \"f1\"\nvalue = 1\ntolerance = 0.1\nsource = \"x\"\n";
+  auto error = [&](const std::string& text) {
+    write(d / "c.toml", text);
+    return input_error_of([&] { io::read_calibration(d / "c.toml"); });
+  };
+  CHECK_THAT(error(head + "[[free]]\nkey = \"a\"\nalso = [\"b\"]\nmode = \"scale\"\nlower = 0.5\nupper = 2\nstart = 1\n" + target),
+             Catch::Contains("c.toml:5: key 'free[1].also'") && Catch::Contains("absolute"));
+  CHECK_THAT(error(head + "[[free]]\nkey = \"a\"\nalso = [\"a\"]\nmode = \"absolute\"\nlower = -1\nupper = 1\nstart = 0\n" + target),
+             Catch::Contains("c.toml:5: key 'free[1].also'") && Catch::Contains("twice"));
+  CHECK_THAT(error(head + "[[free]]\nkey = \"b\"\nmode = \"absolute\"\nlower = -1\nupper = 1\nstart = 0\n"
+                   "[[free]]\nkey = \"a\"\nalso = [\"b\"]\nmode = \"absolute\"\nlower = -1\nupper = 1\nstart = 0\n" + target),
+             Catch::Contains("c.toml:11: key 'free[2].also'") && Catch::Contains("already free (line 3)"));
+  CHECK_THAT(error(head + "[[free]]\nkey = \"a\"\nalso = [3]\nmode = \"absolute\"\nlower = -1\nupper = 1\nstart = 0\n" + target),
+             Catch::Contains("c.toml:5: key 'free[1].also'") && Catch::Contains("strings"));
+  CHECK_THAT(error(head + "[[free]]\nkey = \"a\"\nalso = []\nmode = \"absolute\"\nlower = -1\nupper = 1\nstart = 0\n" + target),
+             Catch::Contains("c.toml:5: key 'free[1].also'") && Catch::Contains("non-empty"));
 }
 
 TEST_CASE("calibration loop: repeats with other seeds are averaged, one batch of runs per point") {

@@ -2,6 +2,7 @@
 #include <string>
 
 #include "io/input_error.hpp"
+#include "driver/sample_assembly.hpp"
 #include "io/scene_coupled.hpp"
 
 using namespace thixodem;
@@ -61,6 +62,22 @@ TEST_CASE("coupled scene: the paper's series fill every value; the defaults are 
   CHECK(s3.particle_contact.k_n == 35.0);
   CHECK(s3.sample.density_kg_per_m3 == 2743.0);
   CHECK(s3.rest_min == std::vector<double>{0, 10, 20, 30});  // Table 2: Δt = 10 min
+}
+
+TEST_CASE("coupled scene: [bonds] strength_scale multiplies both strengths of the bond law, nothing else") {
+  const io::CoupledScene plain = io::parse_coupled_scene(good, "good.toml");
+  CHECK(plain.bonds.strength_scale == 1.0);
+  const io::CoupledScene scaled =
+      io::parse_coupled_scene(good + "[bonds]\nsigma_c_Pa = 500\ntau_c_Pa = 20\nstrength_scale = 250\n", "s.toml");
+  const dem::BondLaw a = driver::bond_law_for(plain, 0.5);
+  const dem::BondLaw b = driver::bond_law_for(scaled, 0.5);
+  CHECK(b.sigma_c == 125000.0);
+  CHECK(b.tau_c == 5000.0);
+  CHECK(b.k_n == a.k_n);  // Eqs 16-17 do not depend on the strengths
+  CHECK(b.k_s == a.k_s);
+  CHECK(b.radius_coefficient == a.radius_coefficient);
+  check(error_for(good + "[bonds]\nstrength_scale = 0\n"), 8, "bonds.strength_scale", "in (0, 1e6]");
+  check(error_for(good + "[bonds]\nstrength_scale = -3\n"), 8, "bonds.strength_scale", "in (0, 1e6]");
 }
 
 TEST_CASE("coupled scene bad input: unknown test, missing rotor, rpm <= 0, empty protocol") {
