@@ -40,6 +40,7 @@ PY = "/usr/bin/python3"
 # Each: the flow-table and viscometer scenes (per series), the seeds of the flow table, the
 # readings simulated in the DEM, the cap on each viscometer level's DEM window (None = the
 # scene's), and the bench options. The estimates are in validation/README.md.
+ALL_READINGS = ["si/refloc", "paper-table/refloc", "si/eq12", "paper-table/eq12"]
 CONFIGS = {
     "quick": {
         "what": "the small example scenes (300 particles) standing in for each series: a test of the "
@@ -56,14 +57,14 @@ CONFIGS = {
         "bench": ["--rtols", "1e-6,1e-8", "--min-seconds", "0.002", "--no-gsl"],
     },
     "default": {
-        "what": "the paper's scenes; the viscometer in the si reading only, each level's DEM window "
-                "capped; the paper-table reading through the kinetics alone",
+        "what": "the paper's scenes; the viscometer in the scenes' paper-table reading (the flow table's "
+                "calibration) only, each level's DEM window capped; the si reading through the kinetics alone",
         "flow_scene": {s: f"scenes/paper/flowtable-series{s}.toml" for s in SERIES},
         "visc_scene": {s: f"scenes/paper/viscometer-series{s}.toml" for s in SERIES},
         "set_series": False,
         "visc_rest": None,  # the scenes' (the paper's test times)
         "seeds": 2,
-        "readings": ["si/refloc"],
+        "readings": ["paper-table/refloc"],
         "max_window_s": 0.3,
         "bench": ["--min-seconds", "0.005"],
     },
@@ -75,12 +76,11 @@ CONFIGS = {
         "set_series": False,
         "visc_rest": None,
         "seeds": 3,
-        "readings": ["si/refloc", "paper-table/refloc"],
+        "readings": ALL_READINGS,
         "max_window_s": None,
         "bench": [],
     },
 }
-ALL_READINGS = ["si/refloc", "paper-table/refloc", "si/eq12", "paper-table/eq12"]
 
 
 def build_plan(cfg, a):

@@ -400,21 +400,25 @@ def _deviations(a, cfg, runs, results):
         "- **Torque scale.** The simulated torques are 10–50 × the paper's 50 µN·m grid: a frictional bed of "
         "3–6 mm spheres under gravity read by a 34.9 mm disc 25 mm deep (physics-audit §E); the grid counts are "
         "the paper's unit applied to these torques.",
-        "- **The filling collar.** With radii 1.5–3.0 mm the paper's 4378 particles hold 1.5 × the cone's "
-        "volume of solid; the cone carries a collar of its top diameter and the sample stands in both, so the "
-        "spread comes from more solid than the cone holds (§8.1).",
+        "- **The flow table's sample is the cone's volume.** With radii 1.5–3.0 mm the paper's 4378 particles "
+        "hold 1.5 × the cone's volume of solid; the flow-table scenes take the cone's own volume, 2950 "
+        "particles (docs/COUPLING.md §8.1), because Table 1 was measured on it. The viscometer keeps the "
+        "paper's 5903.",
         "- **The radii reading.** Table 3's sizes are read as radii (physics-audit convention 5; §3.2 says "
         "diameters, which would give 29 cm³ of solid for a 261 cm³ cone); neither reading fits the paper's "
         "counts.",
+        "- **The flow table runs in the `paper-table` reading.** In `si` (τ_B = 0.19 s) the kinetics "
+        "flocculate a fresh sample within the first 0.1 s of the slump, so fresh and rested cones gave the "
+        "same heap (194–226 mm whatever the inputs); in `paper-table` (τ_B = 2.7 min) a fresh sample stays "
+        "dispersed through its test (docs/CALIBRATION.md §8). The viscometer scenes use the same reading.",
         "- **Rolling resistance is the project's, not the paper's.** Without it spheres on a flat frictional "
-        "table roll without end; the scenes carry `rolling_friction = 0.3`, fitted to series 1 right after "
-        "mixing (docs/DEM.md \"Rolling resistance\", docs/CALIBRATION.md §8).",
-        "- **The spread does not respond to the rest time.** The kinetics flocculate a fresh sample within the "
-        "first 0.1 s of the slump (x_f 0 → 0.21 in 0.05 s), and every bond breaks in every macro step of a "
-        "flow (a flowing neighbour pair stretches a bond far beyond Table 4's strengths before the planner "
-        "re-makes it), so fresh and rested cones give the same frictional heap; rolling resistance 0.05–0.49, "
-        "bond strengths up to 100 × and particle friction 0.2–0.6 moved the spread by less than 10 % "
-        "(docs/CALIBRATION.md §8, docs/COUPLING.md §8.5).",
+        "table roll without end; its value per mortar is calibrated on Table 1 right after mixing "
+        "(docs/DEM.md \"Rolling resistance\", docs/CALIBRATION.md §8).",
+        "- **The bonds are far stronger than Table 4's.** `[bonds] strength_scale` (a calibrated factor on "
+        "σ_c and τ_c, tens to hundreds) makes the 10-min spreads: at Table 4's strengths a bond breaks after "
+        "0.02–1 µm and every bond of a moving sample breaks in every macro step. The factor carries the "
+        "brittle-bond idealisation (a bond broken for good until the next macro step re-makes it), not a "
+        "floc's strength (docs/CALIBRATION.md §8).",
         "- **Unit readings.** `si` is audit convention 1; `paper-table` the paper's table units "
         "(docs/KINETICS.md): the trends are marked per reading, and a trend counts as reproduced when one "
         "reading reproduces it.",

@@ -345,7 +345,21 @@ TEST_CASE("flow-table scenes: the bundled paper scenes read with the paper's val
     INFO("series " << n);
     CHECK(s.test == io::CoupledTest::flow_table);
     CHECK(*s.series == n);
-    CHECK(s.sample.particles == 4378);
+    // the cone's own volume at a settled solid fraction of about 0.6 (CALIBRATION.md §8): N times
+    // the mean sphere volume (4/3)π (b⁴ − a⁴)/(4(b − a)) over the frustum (π h/3)(R² + R r + r²)
+    const double a = s.sample.r_min_m, b = s.sample.r_max_m;
+    const double mean_volume = 4.0 / 3.0 * M_PI * (b * b * b * b - a * a * a * a) / (4.0 * (b - a));
+    const double R = 0.5 * s.cone.bottom_diameter_m, r = 0.5 * s.cone.top_diameter_m;
+    const double cone_volume = M_PI * s.cone.height_m / 3.0 * (R * R + R * r + r * r);
+    CHECK(static_cast<double>(s.sample.particles) * mean_volume / cone_volume == Approx(0.60).margin(0.01));
+    // the calibrated reading and values: fresh samples without bonds, one rolling resistance
+    // for particles and table, bonds stronger than Table 4's by the calibrated factor
+    CHECK(s.kinetics.units == kinetics::UnitReading::paper_table);
+    CHECK(s.bonds.sigma_c_Pa == 550.0);  // Table 4, kept; the factor is separate
+    CHECK(s.bonds.tau_c_Pa == 22.0);
+    CHECK(s.bonds.strength_scale > 1.0);
+    CHECK(s.particle_contact.rolling_friction > 0.0);
+    CHECK(s.wall_contact.rolling_friction == s.particle_contact.rolling_friction);
     CHECK(s.sample.density_kg_per_m3 == density[n - 1]);
     CHECK(s.particle_contact.k_n == k_n[n - 1]);
     CHECK(s.rest_min == std::vector<double>{0.0, 10.0});
