@@ -20,4 +20,5 @@ endif()
 add_test(NAME "validation report: --quick writes REPORT.md with its sections and figures; --resume keeps and restarts runs"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/report_quick.sh ${PROJECT_SOURCE_DIR} $<TARGET_FILE:thixodem>)
 set_tests_properties("validation report: --quick writes REPORT.md with its sections and figures; --resume keeps and restarts runs"
-                     PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+                     PROPERTIES SKIP_RETURN_CODE 77)
+thixodem_test_timeout("validation report: --quick writes REPORT.md with its sections and figures; --resume keeps and restarts runs" 300)
