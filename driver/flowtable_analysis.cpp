@@ -95,4 +95,14 @@ SpreadMeasurement measure_spread(const std::vector<dem::Vec3>& x, const std::vec
   return m;
 }
 
+double SpreadStillness::update(double t_s, const std::array<double, 2>& diameters_mm, double tol_mm) {
+  const bool moved = since_s < 0.0 || std::abs(diameters_mm[0] - reference_mm[0]) > tol_mm ||
+                     std::abs(diameters_mm[1] - reference_mm[1]) > tol_mm;
+  if (moved) {
+    since_s = t_s;
+    reference_mm = diameters_mm;
+  }
+  return t_s - since_s;
+}
+
 }  // namespace thixodem::driver

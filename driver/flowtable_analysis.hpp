@@ -39,4 +39,17 @@ struct SpreadMeasurement {
 SpreadMeasurement measure_spread(const std::vector<dem::Vec3>& x, const std::vector<double>& r,
                                  double gap_m, std::vector<std::uint8_t>* in_deposit = nullptr);
 
+// When the ruler's reading stops changing. A deposit whose particles are all in place can keep
+// a kinetic energy just above the at-rest threshold for seconds (bond springs without damping,
+// rolling springs at their cap, a creeping edge of a few µm/s), while no reading a person would
+// take changes: the test may then end on the reading itself. `update` takes the two diameters
+// (mm) at DEM time t (s) and returns how long both have stayed within `tol_mm` of the values
+// they had when the current still stretch began (0 when a diameter moved more than that: a
+// new stretch starts there). A drift below tol_mm per stretch is thus not accumulated.
+struct SpreadStillness {
+  double since_s = -1.0;              // the stretch's start (< 0: none yet)
+  std::array<double, 2> reference_mm{};  // the diameters at its start
+  double update(double t_s, const std::array<double, 2>& diameters_mm, double tol_mm);
+};
+
 }  // namespace thixodem::driver

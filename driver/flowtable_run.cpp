@@ -109,6 +109,7 @@ nlohmann::json to_json(const FlowTableOutcome& o) {
           {"deposit_height_mm", o.deposit_height_mm},
           {"wall_s", o.wall_s},
           {"came_to_rest", o.came_to_rest},
+          {"rest_criterion", o.rest_criterion},
           {"dem_steps", o.dem_steps},
           {"dem_time_s", o.dem_time_s},
           {"kinetic_energy_J", o.kinetic_energy_J},
@@ -132,6 +133,7 @@ FlowTableOutcome outcome_from_json(const nlohmann::json& j) {
   o.deposit_height_mm = j.at("deposit_height_mm");
   o.wall_s = j.at("wall_s");
   o.came_to_rest = j.at("came_to_rest");
+  o.rest_criterion = j.value("rest_criterion", std::string());
   o.dem_steps = j.at("dem_steps");
   o.dem_time_s = j.at("dem_time_s");
   o.kinetic_energy_J = j.at("kinetic_energy_J");
@@ -295,11 +297,16 @@ FlowTableRow FlowTableTest::macro_unit() {
                                            : FlowPhase::spread;
   if (p_.phase == FlowPhase::spread) {
     const double since = t - end_of_motion;
-    const bool at_rest = since >= scene_.spread.min_s - 1e-12 && row.kinetic_energy_J < row.at_rest_threshold_J;
-    if (at_rest || since >= scene_.spread.max_s - 1e-12) {
+    const double still_s = p_.stillness.update(
+        since, {row.spread.diameters_m[0] * 1e3, row.spread.diameters_m[1] * 1e3}, scene_.spread.steady_mm);
+    const bool may_end = since >= scene_.spread.min_s - 1e-12;
+    const bool energy_rest = may_end && row.kinetic_energy_J < row.at_rest_threshold_J;
+    const bool steady = may_end && scene_.spread.steady_s > 0.0 && still_s >= scene_.spread.steady_s - 1e-12;
+    if (energy_rest || steady || since >= scene_.spread.max_s - 1e-12) {
       for (std::size_t set : {walls_.cone, walls_.table, walls_.rim}) w.set_wall_velocity(set, dem::Vec3::Zero());
       FlowTableOutcome& o = p_.at_lift;  // the outcome grows from the state at the lift
-      o.came_to_rest = at_rest;
+      o.came_to_rest = energy_rest || steady;
+      o.rest_criterion = energy_rest ? "kinetic_energy" : steady ? "spread_steady" : "";
       p_.phase = FlowPhase::done;
     }
   }
@@ -360,7 +367,9 @@ nlohmann::json flowtable_summary(const io::CoupledScene& s, const std::vector<Fl
                       {"stray_gap_factor", s.spread.stray_gap_factor},
                       {"kinetic_energy_ratio", s.spread.kinetic_energy_ratio},
                       {"min_s", s.spread.min_s},
-                      {"max_s", s.spread.max_s}};
+                      {"max_s", s.spread.max_s},
+                      {"steady_s", s.spread.steady_s},
+                      {"steady_mm", s.spread.steady_mm}};
   json list = json::array();
   for (const FlowTableOutcome& o : tests) {
     json t = to_json(o);
@@ -424,6 +433,9 @@ void write_section(H5::Group& g, const SavedTest& s) {
   put(g, "lift_height_m", r.lift_height_m);
   put(g, "start_step", static_cast<double>(r.start_step));
   put(g, "wall_s", r.wall_s);
+  put(g, "still_since_s", r.stillness.since_s);
+  put(g, "still_reference_x_mm", r.stillness.reference_mm[0]);
+  put(g, "still_reference_y_mm", r.stillness.reference_mm[1]);
   io::write_text(g, "at_lift", to_json(r.at_lift).dump());
   io::write_text(g, "last_row", row_json(r.last).dump());
   io::write_dataset(g, "local_shear_by_id", s.local_shear);
@@ -441,6 +453,10 @@ SavedTest read_section(const H5::Group& g) {
   r.lift_height_m = attr(g, "lift_height_m");
   r.start_step = static_cast<std::uint64_t>(attr(g, "start_step"));
   r.wall_s = attr(g, "wall_s");
+  if (g.attrExists("still_since_s")) {  // absent in checkpoints written before the rule
+    r.stillness.since_s = attr(g, "still_since_s");
+    r.stillness.reference_mm = {attr(g, "still_reference_x_mm"), attr(g, "still_reference_y_mm")};
+  }
   r.at_lift = outcome_from_json(nlohmann::json::parse(io::read_text(g, "at_lift")));
   r.last = row_from_json(nlohmann::json::parse(io::read_text(g, "last_row")));
   s.local_shear = io::read_dataset(g, "local_shear_by_id");
@@ -684,7 +700,10 @@ FlowTableRunResult run_flow_table_run(const io::CoupledScene& scene_in, const Fl
     info.dt_s = world.dt_s();
     log("rest " + g(rest_min) + " min: spread " + g(o.spread_diameter_mm) + " mm (" + g(o.diameters_mm[0]) +
         " x " + g(o.diameters_mm[1]) + " mm; " + std::to_string(o.strays) + " strays), " +
-        (o.came_to_rest ? "at rest" : "NOT at rest (spread.max_s)") + " after " + g(o.dem_time_s) +
+        (o.rest_criterion == "spread_steady"  ? "at rest (the spread unchanged for spread.steady_s)"
+         : o.came_to_rest                     ? "at rest"
+                                              : "NOT at rest (spread.max_s)") +
+        " after " + g(o.dem_time_s) +
         " s of DEM time, " + std::to_string(o.dem_steps) + " steps, " + g(o.wall_s) + " s wall");
     if (session) {
       session->checkpoint();

@@ -69,6 +69,7 @@ struct FlowTableOutcome {
   double deposit_height_mm = 0.0;
   double wall_s = 0.0;                        // wall-clock time of this test (its rest, lift, drops, spread)
   bool came_to_rest = false;                  // false: stopped by [spread] max_s
+  std::string rest_criterion;                 // "kinetic_energy", "spread_steady" or "" (max_s)
   std::uint64_t dem_steps = 0;                // DEM steps of this test
   double dem_time_s = 0.0;                    // DEM time from the start of the lift to the end
   double kinetic_energy_J = 0.0, at_rest_threshold_J = 0.0;  // at the end
@@ -92,6 +93,7 @@ struct FlowTableProgress {
   double wall_s = 0.0;             // wall-clock time of the units done
   FlowTableOutcome at_lift;        // the sample's state when the lift began
   FlowTableRow last;               // the last unit's row
+  SpreadStillness stillness;       // the spread's still stretch ([spread] steady_s)
 };
 
 class FlowTableTest {

@@ -104,6 +104,10 @@ void read_flow_table(TableReader& root, CoupledScene& s) {
     s.spread.stray_gap_factor = t->number_or(
         "stray_gap_factor", s.spread.stray_gap_factor,
         NumberRange{0.0, false, 10.0, true, "a gap in (0, 10] mean particle diameters"});
+    s.spread.steady_s = t->number_or("steady_s", s.spread.steady_s,
+                                     NumberRange::non_negative().described_as("a DEM time >= 0 (s; 0: off)"));
+    s.spread.steady_mm = t->number_or("steady_mm", s.spread.steady_mm,
+                                      NumberRange::positive().described_as("a length > 0 (mm)"));
     t->finish();
   }
 }

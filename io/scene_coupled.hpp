@@ -108,6 +108,10 @@ struct SpreadSpec {
   double min_s = 0.2;                  // DEM time after the lift (and drops) before the test may end
   double max_s = 4.0;                  // safeguard: DEM time after the lift; then came_to_rest = false
   double stray_gap_factor = 1.0;       // strays: not linked to the deposit by gaps ≤ factor × mean diameter
+  // Also at rest when neither diameter has moved by more than steady_mm for steady_s of DEM time
+  // (driver/flowtable_analysis.hpp SpreadStillness); steady_s = 0: the energy criterion alone.
+  double steady_s = 0.5;
+  double steady_mm = 0.5;
 };
 
 struct SteadySpec {

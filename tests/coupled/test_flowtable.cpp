@@ -92,6 +92,8 @@ TEST_CASE("flow-table scene: the paper's defaults, the keys with units, a fresh 
   CHECK(t.drops.count == 15);
   CHECK(t.drops.height_m == Approx(0.010));
   CHECK(t.spread.max_s == 2.0);
+  CHECK(s.spread.steady_s == 0.5);   // the ruler's reading unchanged for 0.5 s (COUPLING.md §8.1)
+  CHECK(s.spread.steady_mm == 0.5);
   const io::CoupledScene small = io::read_coupled_scene(small_file);
   CHECK(small.test == io::CoupledTest::flow_table);
   CHECK(small.sample.particles == 300);
@@ -117,6 +119,10 @@ TEST_CASE("flow-table scene: bad values and the other test's keys are errors nam
   check(error_for("test = \"flow-table\"\nseries = 1\n[output]\nsnapshot_every_levels = 2\n"), 4,
         "output.snapshot_every_levels", "snapshot_every_s");
   check(error_for("test = \"flow-table\"\nseries = 1\n[cone]\nheight = 75\n"), 4, "cone.height", "");
+  check(error_for("test = \"flow-table\"\nseries = 1\n[spread]\nsteady_s = -1\n"), 4, "spread.steady_s",
+        "a DEM time >= 0");
+  check(error_for("test = \"flow-table\"\nseries = 1\n[spread]\nsteady_mm = 0\n"), 4, "spread.steady_mm",
+        "a length > 0 (mm)");
 }
 
 TEST_CASE("spread: a disc of known diameter with strays is measured as its diameter, the strays ignored") {
@@ -153,6 +159,22 @@ TEST_CASE("spread: a disc of known diameter with strays is measured as its diame
   REQUIRE(in.size() == x.size());
   CHECK(in[deposit] == 0);
   CHECK(in[deposit + 3] == 1);
+}
+
+TEST_CASE("spread stillness: a still stretch grows while both diameters stay within the tolerance, a move restarts it") {
+  driver::SpreadStillness still;
+  CHECK(still.update(0.00, {100.0, 90.0}, 0.5) == 0.0);   // the first reading starts a stretch
+  CHECK(still.update(0.05, {104.0, 95.0}, 0.5) == 0.0);   // still spreading: a new stretch
+  CHECK(still.update(0.10, {104.3, 95.2}, 0.5) == Approx(0.05));
+  CHECK(still.update(0.15, {104.5, 94.5}, 0.5) == Approx(0.10));  // both within 0.5 mm of (104, 95)
+  CHECK(still.update(0.20, {104.6, 95.0}, 0.5) == 0.0);   // x moved 0.6 mm from the stretch's start
+  CHECK(still.reference_mm[0] == 104.6);
+  // a slow drift is measured from the stretch's start, not step to step: 0.2 mm per step
+  // leaves the band after three steps however small each step is
+  driver::SpreadStillness drift;
+  double t = 0.0, d = 200.0, last = 0.0;
+  for (int k = 0; k < 4; ++k, t += 0.05, d += 0.2) last = drift.update(t, {d, d}, 0.5);
+  CHECK(last == 0.0);
 }
 
 TEST_CASE("spread: an ellipse gives its two axes and the spread is their mean") {
@@ -197,11 +219,18 @@ TEST_CASE("flow-table run: rolling resistance holds the small deposit together a
                    << b.spread_diameter_mm << " mm, " << b.strays << " strays");
   CHECK(a.strays > 150);
   CHECK(b.came_to_rest);
+  CHECK((b.rest_criterion == "kinetic_energy" || b.rest_criterion == "spread_steady"));
   CHECK(b.strays < 30);
   CHECK(b.deposit_particles > 270);
   // a heap wider than the cone's 45 mm bottom and lower than the column stood
   CHECK(b.spread_diameter_mm > 45.0);
   CHECK(b.deposit_height_mm < b.lift_height_mm);
+  // the ruler's criterion only ever ends a test earlier than the energy's alone
+  io::CoupledScene energy_only = rolling;
+  energy_only.spread.steady_s = 0.0;
+  const driver::FlowTableOutcome c = driver::run_flow_table(energy_only, o).front();
+  CHECK(c.rest_criterion != "spread_steady");
+  CHECK(b.dem_time_s <= c.dem_time_s + 1e-9);
 }
 
 TEST_CASE("flow-table run: the column collapses as the cone rises, a rested sample starts flocculated and clumped") {
