@@ -177,10 +177,12 @@ def _summary(a, runs, results):
     if unresolved:
         L.append(f"- The seeds scatter by more than half the ±5 % band in {len(unresolved)} of {len(judged)} cases "
                  "(section 1): there the target is inside the noise.")
+    # a calibrated.toml marks its lines "calibrated by thixodem calibrate"; the bundled scenes cite
+    # the calibration file that gave their values (scenes/paper/calibrate-flowtable-series*.toml)
     calibrated = [p["key"] for p in results["flow_params"] if any(
-        "calibrated by" in src for src in p["sources"].values())]
+        "calibrated by" in src or "calibrate-flowtable" in src for src in p["sources"].values())]
     L.append("- Flow-table scenes: " + (f"keys set by `thixodem calibrate`: {', '.join(f'`{k}`' for k in calibrated)}."
-                                        if calibrated else "no key is marked `calibrated by thixodem calibrate`."))
+                                        if calibrated else "no key is marked as set by `thixodem calibrate`."))
     repro = [c for c in comb if c["overall"] == ra.REPRODUCED]
     L.append(f"- **The paper's viscometer trends reproduced under at least one reading**: {len(repro)} of {len(comb)}"
              + (": " + "; ".join(f"{c['trend']} ({', '.join(c['reproduced_under'])})" for c in repro) if repro else "")
@@ -394,9 +396,12 @@ def _deviations(a, cfg, runs, results):
         "- **Packing noise.** Three packings (seeds) of the same viscometer scene give torques 15 % apart; the "
         "loops here are one packing's per series and reading, so differences between series of that order are "
         "not resolved.",
-        "- **Bonds of Table 4 carry no torque.** A parallel bond of R̄ = 0.75 mm fails in shear after 23 nm of "
-        "slip: 78–97 % of the bonds break in every macro step and are re-made; the torque is the bed's contact "
-        "friction, and the rest time acts through the clumps (Eq 13) only (§7).",
+        "- **Bonds: too weak at Table 4's strengths, hardly ever broken at the flow table's.** At Table 4's "
+        "a parallel bond of R̄ = 0.75 mm fails in shear after 23 nm of slip: 78–97 % of the bonds break in every "
+        "macro step and are re-made, and the torque is the bed's contact friction (§7). With the calibrated "
+        "factor (45–160 ×) almost none break in the viscometer (series 1 at 10 min, paper-table/refloc: 1.4 of "
+        "about 16 700 per macro step): the kinetics' shear deflocculation removes bonds through the planner's "
+        "targets, not through the rotor's stress.",
         "- **Torque scale.** The simulated torques are 10–50 × the paper's 50 µN·m grid: a frictional bed of "
         "3–6 mm spheres under gravity read by a 34.9 mm disc 25 mm deep (physics-audit §E); the grid counts are "
         "the paper's unit applied to these torques.",
