@@ -41,6 +41,13 @@ PY = "/usr/bin/python3"
 # readings simulated in the DEM, the cap on each viscometer level's DEM window (None = the
 # scene's), and the bench options. The estimates are in validation/README.md.
 ALL_READINGS = ["si/refloc", "paper-table/refloc", "si/eq12", "paper-table/eq12"]
+# The bundled paper scenes at the paper's test times (default and full differ only in what they run).
+PAPER_SCENES = {
+    "flow_scene": {s: f"scenes/paper/flowtable-series{s}.toml" for s in SERIES},
+    "visc_scene": {s: f"scenes/paper/viscometer-series{s}.toml" for s in SERIES},
+    "set_series": False,
+    "visc_rest": None,  # the scenes' (the paper's test times)
+}
 CONFIGS = {
     "quick": {
         "what": "the small example scenes (300 particles) standing in for each series: a test of the "
@@ -59,22 +66,16 @@ CONFIGS = {
     "default": {
         "what": "the paper's scenes; the viscometer in the scenes' paper-table reading (the flow table's "
                 "calibration) only, each level's DEM window capped; the si reading through the kinetics alone",
-        "flow_scene": {s: f"scenes/paper/flowtable-series{s}.toml" for s in SERIES},
-        "visc_scene": {s: f"scenes/paper/viscometer-series{s}.toml" for s in SERIES},
-        "set_series": False,
-        "visc_rest": None,  # the scenes' (the paper's test times)
+        **PAPER_SCENES,
         "seeds": 2,
         "readings": ["paper-table/refloc"],
         "max_window_s": 0.3,
         "bench": ["--min-seconds", "0.005"],
     },
     "full": {
-        "what": "the paper's scenes as they are: both unit readings in the DEM at every test time, "
-                "three seeds of every flow table",
-        "flow_scene": {s: f"scenes/paper/flowtable-series{s}.toml" for s in SERIES},
-        "visc_scene": {s: f"scenes/paper/viscometer-series{s}.toml" for s in SERIES},
-        "set_series": False,
-        "visc_rest": None,
+        "what": "the paper's scenes as they are: every reading (units and shear model) in the DEM at "
+                "every test time, three seeds of every flow table",
+        **PAPER_SCENES,
         "seeds": 3,
         "readings": ALL_READINGS,
         "max_window_s": None,

@@ -2,6 +2,7 @@
 // Helpers shared by the DEM engine tests: small worlds, momentum sums, sampling.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <numbers>
@@ -85,6 +86,27 @@ inline WorldConfig gravity_config(double dt, const Vec3& g, Vec3 lo, Vec3 hi) {
   WorldConfig c = quiet_config(dt, lo, hi);
   c.gravity = g;
   return c;
+}
+
+// E − W, the total energy less the walls' work on the particles, over `blocks` × `per_block`
+// steps: its value at the end and its largest rise from one block to the next (a passive system
+// only loses it; Verlet's bounded error is the tolerance). `after_block` runs after each block.
+struct EnergyWatch {
+  double final_J = 0.0;
+  double max_rise_J = 0.0;
+};
+inline EnergyWatch advance_watching_energy(World& w, int blocks, std::uint64_t per_block,
+                                           const std::function<void()>& after_block = {}) {
+  EnergyWatch e;
+  e.final_J = w.energies().total() - w.wall_work();
+  for (int b = 0; b < blocks; ++b) {
+    w.advance(per_block);
+    const double now = w.energies().total() - w.wall_work();
+    e.max_rise_J = std::max(e.max_rise_J, now - e.final_J);
+    e.final_J = now;
+    if (after_block) after_block();
+  }
+  return e;
 }
 
 inline Vec3 total_momentum(const World& w) {

@@ -42,15 +42,9 @@ TEST_CASE("settling packing: total energy never grows and decays to rest") {
     w.add_particle(s.x, s.radius, rho_s1);
   add_box_walls(w, 0.015);
   w.initialize();
-  const double E0 = w.energies().total();
-  double E_prev = E0, max_rise = 0.0;
-  for (int k = 0; k < 100; ++k) {
-    w.advance(100);
-    const double E = w.energies().total();
-    max_rise = std::max(max_rise, E - E_prev);
-    E_prev = E;
-  }
-  const double drop = E0 - E_prev;  // potential energy released
+  const double E0 = w.energies().total();  // the walls stand still: no work
+  const auto [E_end, max_rise] = advance_watching_energy(w, 100, 100);
+  const double drop = E0 - E_end;  // potential energy released
   REQUIRE(drop > 0.0);
   // Verlet's energy error is O(dt²) and bounded; dissipation dominates every 5 ms window
   CHECK(max_rise <= 1e-6 * drop);

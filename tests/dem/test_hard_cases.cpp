@@ -41,16 +41,10 @@ bool all_contained(const World& w) {
 // Runs `blocks` × `per_block` steps; checks E(t) − W(t) never rises by more than `tol` (J) and
 // returns the largest overlap ratio seen.
 double run_checked(World& w, int blocks, int per_block, double tol, double& max_rise) {
-  double prev = w.energies().total() - w.wall_work();
   double max_overlap = 0.0;
-  max_rise = 0.0;
-  for (int b = 0; b < blocks; ++b) {
-    w.advance(static_cast<std::uint64_t>(per_block));
-    const double now = w.energies().total() - w.wall_work();
-    max_rise = std::max(max_rise, now - prev);
-    prev = now;
-    max_overlap = std::max(max_overlap, w.contact_stats().max_overlap_ratio);
-  }
+  max_rise = advance_watching_energy(w, blocks, static_cast<std::uint64_t>(per_block), [&] {
+               max_overlap = std::max(max_overlap, w.contact_stats().max_overlap_ratio);
+             }).max_rise_J;
   CHECK(max_rise <= tol);
   return max_overlap;
 }

@@ -163,15 +163,9 @@ TEST_CASE("closed cloud with rolling resistance: momentum and angular momentum c
   w.initialize();
   const Vec3 p0 = total_momentum(w);
   const Vec3 L0 = staggered_angular_momentum(w);
-  const double E0 = w.energies().total();
-  double E_prev = E0, max_rise = 0.0;
-  for (int k = 0; k < 30; ++k) {
-    w.advance(100);
-    const double E = w.energies().total();
-    max_rise = std::max(max_rise, E - E_prev);
-    E_prev = E;
-  }
-  REQUIRE(E_prev < 0.9 * E0);  // collisions happened
+  const double E0 = w.energies().total();  // no walls: no work
+  const auto [E_end, max_rise] = advance_watching_energy(w, 30, 100);
+  REQUIRE(E_end < 0.9 * E0);  // collisions happened
   double p_scale = 0.0;
   for (std::size_t i = 0; i < w.particles().size(); ++i)
     p_scale += w.particles().mass[i] * w.particles().v[i].norm();
