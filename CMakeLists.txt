@@ -20,6 +20,7 @@ find_package(CLI11 2 REQUIRED CONFIG)
 find_package(nlohmann_json 3 REQUIRED CONFIG)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(NLopt 2.7 REQUIRED CONFIG)             # libnlopt-dev: BOBYQA for `thixodem calibrate`
+find_package(OpenSSL 3 REQUIRED COMPONENTS Crypto)  # libssl-dev: SHA-256 of the seal on every HDF5 file (io/sealed_file.hpp)
 # Open MPI (libopenmpi-dev, pulled in by libsundials-dev anyway): the ranks of an ensemble
 # (driver/ensemble_mpi.cpp, the only file that includes mpi.h). Optional: without it the same
 # commands run their batches in one process.

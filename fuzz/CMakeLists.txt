@@ -20,9 +20,10 @@ foreach(target ${THIXODEM_FUZZ_TARGETS})
     target_link_libraries(${target}_replay PRIVATE thixodem_io thixodem_warnings)
     add_test(NAME "fuzz corpus: ${target} ends every committed input in a result or an input error"
              COMMAND ${target}_replay ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${target})
-    # under THIXODEM_SANITIZE a damaged file's huge allocations inside libhdf5 fail as a plain
-    # malloc would (the reader's address-space cap is off under ASan), and LeakSanitizer skips
-    # what libhdf5 itself leaks when it fails to open a damaged file (fuzz/lsan.supp)
+    # under THIXODEM_SANITIZE a huge allocation fails as a plain malloc would (the reader's
+    # address-space cap is off under ASan), and LeakSanitizer skips what libhdf5 itself leaks
+    # when it fails to open a file (fuzz/lsan.supp): for the checkpoint target's resealed mode
+    # (fuzz/run.sh), where damaged HDF5 files pass the seal
     set_tests_properties("fuzz corpus: ${target} ends every committed input in a result or an input error"
                          PROPERTIES ENVIRONMENT "${THIXODEM_FUZZ_REPLAY_ENV}")
   endif()
@@ -35,19 +36,4 @@ if(BUILD_TESTING)
   set(agreement_test "fuzz corpus: fuzz_checkpoint read from memory and from its file gives the same checkpoint or the same error")
   add_test(NAME "${agreement_test}" COMMAND checkpoint_image_agreement ${CMAKE_CURRENT_SOURCE_DIR}/corpus/fuzz_checkpoint)
   set_tests_properties("${agreement_test}" PROPERTIES ENVIRONMENT "${THIXODEM_FUZZ_REPLAY_ENV}")
-  # inputs replayed only in builds without THIXODEM_SANITIZE (fuzz/corpus_without_asan/):
-  #  - a damaged local heap whose free list loops makes libhdf5 1.10 allocate without end in
-  #    small blocks; only the checkpoint reader's address-space cap stops it (io/dem_checkpoint.cpp,
-  #    ReadMemoryCap), which is compiled out under ASan (its shadow memory needs the address
-  #    space), where nothing else bounds small allocations: it would exhaust the machine's memory;
-  #  - a damaged group that libhdf5 refuses after some 10 s of small allocations under ASan
-  #    (0.1 s without), as long as the fuzzers' hang limit: kept out of their seed corpus.
-  # Both readers must refuse them (the in-memory one is the fuzz target's; a refused input is
-  # never stepped).
-  if(NOT THIXODEM_SANITIZE)
-    add_test(NAME "fuzz corpus: the inputs replayed without ASan are refused alike from memory and from their file"
-             COMMAND checkpoint_image_agreement --refused ${CMAKE_CURRENT_SOURCE_DIR}/corpus_without_asan/fuzz_checkpoint)
-    set_tests_properties("fuzz corpus: the inputs replayed without ASan are refused alike from memory and from their file"
-                         PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1" TIMEOUT 600)
-  endif()
 endif()

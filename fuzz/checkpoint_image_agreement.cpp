@@ -117,13 +117,11 @@ Outcome outcome(Read&& read) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  // --refused: a corpus of inputs that must all be refused (none accepted)
-  const bool all_refused = argc == 3 && std::string(argv[1]) == "--refused";
-  if (argc != 2 && !all_refused) {
-    std::fprintf(stderr, "usage: %s [--refused] CORPUS_DIR\n", argv[0]);
+  if (argc != 2) {
+    std::fprintf(stderr, "usage: %s CORPUS_DIR\n", argv[0]);
     return 2;
   }
-  const char* dir = argv[argc - 1];
+  const char* dir = argv[1];
   std::vector<fs::path> files;
   for (const auto& e : fs::directory_iterator(dir))
     if (e.is_regular_file()) files.push_back(e.path());
@@ -144,6 +142,5 @@ int main(int argc, char** argv) {
     if (!from_file.refused) ++accepted;
   }
   std::printf("%zu inputs (%zu accepted), %zu disagreements\n", files.size(), accepted, failures);
-  if (all_refused) return files.empty() || accepted > 0 || failures > 0 ? 1 : 0;
   return files.empty() || accepted == 0 || failures > 0 ? 1 : 0;
 }

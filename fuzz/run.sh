@@ -5,6 +5,10 @@
 #   FUZZ_KEEP_GOING=1 fuzz/run.sh 3600 fuzz_checkpoint  (libFuzzer's fork mode: a crash, leak, hang
 #                                                       or OOM is saved and the run goes on)
 # FUZZ_NICE=15 runs at another niceness (default 10).
+# FUZZ_RESEAL=1 fuzz/run.sh 600 fuzz_checkpoint: the checkpoint target's resealed mode (every input
+#   sealed before it is read, so mutations of the HDF5 contents reach libhdf5; fuzz_checkpoint.cpp),
+#   seeded with the two seed checkpoints only, in its own working corpus, never merged into the
+#   committed one (libhdf5's known faults on damaged metadata are reachable there).
 # Builds build-fuzz/ with clang-14 (-DTHIXODEM_FUZZ=ON: ASan + UBSan + libFuzzer), runs each
 # target niced on its working corpus (build-fuzz/corpus/TARGET, seeded with the committed
 # fuzz/corpus/TARGET), stops at the first crash, leak, sanitizer report or 10 s hang (the input
@@ -33,15 +37,24 @@ keep_going=()
 status=0
 for t in "${targets[@]}"; do
   work=build-fuzz/corpus/$t
+  seeds=fuzz/corpus/$t
+  if [[ -n ${FUZZ_RESEAL:-} && $t == fuzz_checkpoint ]]; then
+    export THIXODEM_FUZZ_RESEAL=1
+    work=build-fuzz/corpus/$t-resealed
+    seeds=build-fuzz/seeds-resealed
+    mkdir -p "$seeds"
+    cp fuzz/corpus/$t/seed-*.h5 "$seeds"/
+  fi
   mkdir -p "$work"
   echo "== $t: ${secs} s"
-  if ! nice -n "$niceness" "build-fuzz/fuzz/$t" "$work" "fuzz/corpus/$t" -max_total_time="$secs" -runs="${FUZZ_RUNS:--1}" -timeout=10 "${keep_going[@]}" \
+  if ! nice -n "$niceness" "build-fuzz/fuzz/$t" "$work" "$seeds" -max_total_time="$secs" -runs="${FUZZ_RUNS:--1}" -timeout=10 "${keep_going[@]}" \
       -rss_limit_mb=2048 -malloc_limit_mb=4096 -max_len="$([[ $t == fuzz_checkpoint ]] && echo 262144 || echo 65536)" -print_final_stats=1 -artifact_prefix="build-fuzz/artifacts/$t-" \
       >"build-fuzz/$t.log" 2>&1; then
     echo "$t: FINDING (build-fuzz/$t.log, build-fuzz/artifacts/$t-*)"
     status=1
   fi
   grep -E "stat::number_of_executed_units|stat::peak_rss_mb" "build-fuzz/$t.log" || grep -E "^#[0-9]+: " "build-fuzz/$t.log" | tail -1 || true
+  [[ -n ${THIXODEM_FUZZ_RESEAL:-} ]] && { unset THIXODEM_FUZZ_RESEAL; continue; }
   nice -n "$niceness" "build-fuzz/fuzz/$t" -merge=1 "fuzz/corpus/$t" "$work" >/dev/null 2>&1 || true
 done
 exit $status

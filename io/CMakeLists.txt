@@ -5,6 +5,7 @@ add_library(thixodem_io
   atomic_file.cpp
   table.cpp
   hdf5_writer.cpp
+  sealed_file.cpp          # the SHA-256 seal in every HDF5 file's user block, checked before reading back
   toml_reader.cpp          # typed TOML access with file:line:key errors
   scenario_kinetics.cpp    # kinetics scenario format (docs/SCENARIO.md)
   kinetics_output.cpp      # DIR/kinetics.csv + DIR/kinetics.h5
@@ -19,7 +20,7 @@ add_library(thixodem_io
 target_include_directories(thixodem_io PUBLIC ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/generated)
 target_link_libraries(thixodem_io
   PUBLIC HDF5::HDF5 tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json
-  PRIVATE thixodem_warnings)
+  PRIVATE thixodem_warnings OpenSSL::Crypto)
 # the kinetics scenario reader fills kinetics/ structs and uses its paper series.
 target_link_libraries(thixodem_io PUBLIC thixodem_kinetics)
 add_dependencies(thixodem_io thixodem_version_header)

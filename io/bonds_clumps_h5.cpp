@@ -9,6 +9,7 @@
 #include "dem/world.hpp"
 #include "io/atomic_file.hpp"
 #include "io/hdf5_writer.hpp"
+#include "io/sealed_file.hpp"
 
 namespace thixodem::io {
 namespace {
@@ -423,7 +424,8 @@ void save_bonds_clumps_checkpoint(const std::filesystem::path& file, const dem::
 }
 
 BondsClumpsCheckpoint load_bonds_clumps_checkpoint(const std::filesystem::path& file) {
-  H5::H5File f(file.string(), H5F_ACC_RDONLY);
+  const std::vector<char> bytes = read_sealed_file(file, "checkpoint");  // refused unless intact
+  H5::H5File f = open_file_image(bytes.data(), bytes.size());
   const H5::Group root = f.openGroup("/");
   return read_bonds_clumps(root);
 }

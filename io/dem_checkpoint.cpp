@@ -16,6 +16,7 @@
 #include "io/atomic_file.hpp"
 #include "io/hdf5_writer.hpp"
 #include "io/input_error.hpp"
+#include "io/sealed_file.hpp"
 
 namespace thixodem::io {
 namespace {
@@ -501,29 +502,18 @@ DemCheckpoint read_checkpoint_guarded(const fs::path& file, Open&& open) {
 
 DemCheckpoint read_dem_checkpoint(const fs::path& file) {
   const ReadMemoryCap cap(file);
-  if (!fs::exists(file)) throw InputError(file.string(), std::nullopt, "checkpoint", "the file does not exist");
+  const std::vector<char> bytes = read_sealed_file(file, "checkpoint");
   return read_checkpoint_guarded(file, [&] {
-    if (!H5::H5File::isHdf5(file.string()))
-      throw InputError(file.string(), std::nullopt, "checkpoint", "not an HDF5 file (damaged or not a checkpoint)");
-    H5::H5File f(file.string(), H5F_ACC_RDONLY);
+    H5::H5File f = open_file_image(bytes.data(), bytes.size());
     return read_open_checkpoint(f, file);
   });
 }
 
 DemCheckpoint read_dem_checkpoint_image(const void* bytes, std::size_t size, const std::string& name) {
   const ReadMemoryCap cap(size);
-  if (size == 0) throw InputError(name, std::nullopt, "checkpoint", "not an HDF5 file (damaged or not a checkpoint)");
+  if (const auto problem = seal_problem(bytes, size)) throw InputError(name, std::nullopt, "checkpoint", *problem);
   return read_checkpoint_guarded(name, [&] {
-    H5::FileAccPropList fapl;
-    fapl.setCore(1 << 16, false);  // in memory only, never written back
-    if (H5Pset_file_image(fapl.getId(), const_cast<void*>(bytes), size) < 0)
-      throw H5::PropListIException("read_dem_checkpoint_image", "H5Pset_file_image failed");
-    // the core driver refuses to open an image under the name of an existing file, and HDF5
-    // takes two open files of one name for the same file: a name of this process, never on disk
-    static std::atomic<unsigned> images{0};
-    const std::string image_name = "/nonexistent/thixodem-checkpoint-image-" + std::to_string(::getpid()) + "-" +
-                                   std::to_string(images++) + ".h5";
-    H5::H5File f(image_name, H5F_ACC_RDONLY, H5::FileCreatPropList::DEFAULT, fapl);
+    H5::H5File f = open_file_image(bytes, size);
     return read_open_checkpoint(f, name);
   });
 }
@@ -531,9 +521,10 @@ DemCheckpoint read_dem_checkpoint_image(const void* bytes, std::size_t size, con
 void read_checkpoint_section(const fs::path& file, const std::string& name,
                              const std::function<void(const H5::Group&)>& read) {
   const ReadMemoryCap cap(file);
+  const std::vector<char> bytes = read_sealed_file(file, "checkpoint");
   try {
     H5::Exception::dontPrint();
-    H5::H5File f(file.string(), H5F_ACC_RDONLY);
+    H5::H5File f = open_file_image(bytes.data(), bytes.size());
     if (!f.nameExists("sections") || !f.openGroup("sections").nameExists(name))
       throw InputError(file.string(), std::nullopt, "checkpoint", "/sections/" + name + " is missing");
     read(f.openGroup("sections").openGroup(name));

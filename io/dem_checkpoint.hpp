@@ -38,7 +38,9 @@
 namespace thixodem::io {
 
 // 3: the contact laws carry the rolling resistance (7 values), the lists their rolling moments.
-inline constexpr int dem_checkpoint_format_version = 3;
+// 4: sealed (io/sealed_file.hpp: the SHA-256 of the file in its HDF5 user block, checked
+//    before HDF5 reads it); an unsealed file, as every earlier format is, is refused.
+inline constexpr int dem_checkpoint_format_version = 4;
 
 struct DemCheckpointMeta {
   std::string scene_text, scene_source, scene_name;

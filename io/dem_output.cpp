@@ -15,6 +15,7 @@
 #include <unistd.h>
 
 #include "io/hdf5_writer.hpp"
+#include "io/sealed_file.hpp"
 #include "io/input_error.hpp"
 
 namespace thixodem::io {
@@ -343,6 +344,10 @@ void DemOutput::resume_from_index(const DemOutputPosition& at, const fs::path& s
     throw refuse(index, "missing: the outputs up to the checkpoint are not beside it (restart in the run's "
                         "directory, with its dem.h5 and dem_parts/)");
   std::set<std::string> part_files;
+  // every file read below is checked against its seal first (io/sealed_file.hpp): a damaged one
+  // is refused here, never decoded by libhdf5
+  check_sealed_file(index, "checkpoint");
+  std::set<std::string> sealed_sources;
   try {
     H5::Exception::dontPrint();
     H5::H5File f(index.string(), H5F_ACC_RDONLY);
@@ -361,8 +366,10 @@ void DemOutput::resume_from_index(const DemOutputPosition& at, const fs::path& s
         if (!g.nameExists(t.names[c]))
           throw refuse(index, G + "/" + t.names[c] + " is missing: the outputs are not those of this scene's world");
         const H5::DataSet ds = g.openDataSet(t.names[c]);
-        for (const std::string& src : virtual_sources(ds))
+        for (const std::string& src : virtual_sources(ds)) {
           if (!fs::exists(source_dir / src)) throw refuse(source_dir / src, "missing (a file of the run's time series)");
+          if (sealed_sources.insert(src).second) check_sealed_file(source_dir / src, "checkpoint");
+        }
         const std::vector<double> v = read_dataset(g, t.names[c]);
         if (v.size() < at.series_rows[s])
           throw refuse(index, G + " holds " + std::to_string(v.size()) + " rows, the checkpoint says " +
@@ -379,6 +386,7 @@ void DemOutput::resume_from_index(const DemOutputPosition& at, const fs::path& s
       if (r.file.empty()) throw refuse(index, "/snapshots/" + r.name + " is missing");
       const fs::path part = source_dir / r.file;
       if (!fs::exists(part)) throw refuse(part, "missing (it holds snapshot " + r.name + ")");
+      if (sealed_sources.insert(r.file).second) check_sealed_file(part, "checkpoint");
       H5::H5File pf(part.string(), H5F_ACC_RDONLY);
       const H5::Group g = pf.openGroup("/snapshots/" + r.name);
       double t = 0.0;

@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "io/atomic_file.hpp"
+#include "io/sealed_file.hpp"
 
 #include "thixodem_version.hpp"
 
@@ -158,7 +159,9 @@ void write_virtual_rows(H5::Group& group, const std::string& name, hsize_t total
 H5::H5File in_memory_file(const std::string& name) {
   H5::FileAccPropList fapl;
   fapl.setCore(1 << 20, false);  // grow in 1 MiB steps; never written to disk
-  return H5::H5File(name, H5F_ACC_TRUNC, H5::FileCreatPropList::DEFAULT, fapl);
+  H5::FileCreatPropList fcpl;
+  fcpl.setUserblock(seal_block_bytes);  // where write_h5_image puts the seal (io/sealed_file.hpp)
+  return H5::H5File(name, H5F_ACC_TRUNC, fcpl, fapl);
 }
 
 H5::H5File new_in_memory_file(const std::string& what) {
@@ -166,14 +169,30 @@ H5::H5File new_in_memory_file(const std::string& what) {
   return in_memory_file("mem_" + what + "_" + std::to_string(::getpid()) + "_" + std::to_string(counter++) + ".h5");
 }
 
+H5::H5File open_file_image(const void* bytes, std::size_t size) {
+  H5::FileAccPropList fapl;
+  fapl.setCore(1 << 16, false);  // in memory only, never written back
+  if (H5Pset_file_image(fapl.getId(), const_cast<void*>(bytes), size) < 0)
+    throw H5::PropListIException("open_file_image", "H5Pset_file_image failed");
+  // the core driver refuses to open an image under the name of an existing file, and HDF5
+  // takes two open files of one name for the same file: a name of this process, never on disk
+  static std::atomic<unsigned> images{0};
+  const std::string name = "/nonexistent/thixodem-file-image-" + std::to_string(::getpid()) + "-" +
+                           std::to_string(images++) + ".h5";
+  return H5::H5File(name, H5F_ACC_RDONLY, H5::FileCreatPropList::DEFAULT, fapl);
+}
+
 void write_h5_image(H5::H5File& f, const std::filesystem::path& path) {
   if (H5Fflush(f.getId(), H5F_SCOPE_LOCAL) < 0)
     throw H5::FileIException("write_h5_image", "H5Fflush failed for " + path.string());
   const ssize_t size = H5Fget_file_image(f.getId(), nullptr, 0);
   if (size < 0) throw H5::FileIException("write_h5_image", "H5Fget_file_image failed for " + path.string());
-  std::vector<char> bytes(static_cast<std::size_t>(size));
-  if (H5Fget_file_image(f.getId(), bytes.data(), bytes.size()) != size)
+  // the image HDF5 gives begins at the file's base address, after the user block that
+  // in_memory_file reserved: the block is put in front of it and holds the seal
+  std::vector<char> bytes(seal_block_bytes + static_cast<std::size_t>(size));
+  if (H5Fget_file_image(f.getId(), bytes.data() + seal_block_bytes, static_cast<std::size_t>(size)) != size)
     throw H5::FileIException("write_h5_image", "H5Fget_file_image failed for " + path.string());
+  seal_image(bytes);
   write_file_checked(path, bytes.data(), bytes.size());
 }
 

@@ -91,12 +91,19 @@ H5::H5File in_memory_file(const std::string& name);
 // The same with a name of its own (a process-wide counter): several may be open at once.
 H5::H5File new_in_memory_file(const std::string& what);
 
+// Opens the bytes of a whole HDF5 file, held in memory, read-only (the core driver; nothing is
+// written to disk). The caller keeps `bytes` alive while the file is open. A reader checks the
+// bytes' seal first (io/sealed_file.hpp): only then may libhdf5 decode them.
+H5::H5File open_file_image(const void* bytes, std::size_t size);
+
 // ---- checked writes of whole files ---------------------------------------------------------------
 // Every HDF5 result file is built in memory (in_memory_file) and its bytes written to disk by
 // io::write_file_checked: the HDF5 library never meets a failing disk (on ENOSPC it would leave a
 // half-flushed file open that its exit handler H5close then crashes on), and a full disk is one
 // checked write(2) that names the file and the reason (io::WriteError, exit 1).
-// write_h5_image writes the current image of the open file `f` to `path`.
+// write_h5_image writes the current image of the open file `f` to `path`, sealed: every file of
+// in_memory_file has an HDF5 user block of io::seal_block_bytes, where the SHA-256 of the rest
+// goes (io/sealed_file.hpp), so that a reader can refuse a damaged file before HDF5 decodes it.
 void write_h5_image(H5::H5File& f, const std::filesystem::path& path);
 // Calls fill(file) on a fresh in-memory file, then writes its image atomically to `target`
 // (io::write_atomically: a temporary, then rename). H5::Exception becomes std::runtime_error

@@ -23,6 +23,7 @@
 #include "bench/support/bonding.hpp"
 #include "dem/bond_network.hpp"
 #include "tests/support/cli_process.hpp"
+#include "tests/support/sealed_files.hpp"
 #include "dem/clump_system.hpp"
 #include "dem_io_support.hpp"
 #include "dem_run_compare.hpp"
@@ -187,19 +188,24 @@ TEST_CASE("a damaged foreign or mismatched checkpoint is refused with exit statu
   write(d / "garbage.h5", "this is not HDF5\n");
   const Run garbage = run_cli("dem scene.toml --restart garbage.h5", d);
   CHECK(garbage.status == 2);
-  CHECK(has(garbage.err, "garbage.h5: key 'checkpoint': not an HDF5 file"));
+  CHECK(has(garbage.err, "garbage.h5: key 'checkpoint': not a file thixodem wrote"));
 
   // the HDF5 file of the run's results is HDF5 but no checkpoint
   const Run foreign = run_cli("dem scene.toml --restart run/dem.h5", d);
   CHECK(foreign.status == 2);
   CHECK(has(foreign.err, "run/dem.h5: key 'checkpoint': not a thixodem DEM checkpoint"));
 
-  // a dataset removed
+  // a dataset removed: refused by the seal (the file changed after thixodem wrote it) and,
+  // sealed again, by the reader's own check beneath
   fs::copy_file(d / "run" / "checkpoint.h5", d / "cut.h5");
   {
     H5::H5File f((d / "cut.h5").string(), H5F_ACC_RDWR);
     f.unlink("/world/pairs/xi_m");
   }
+  const Run changed = run_cli("dem scene.toml --restart cut.h5", d);
+  CHECK(changed.status == 2);
+  CHECK(has(changed.err, "cut.h5: key 'checkpoint': its contents do not match their SHA-256 in the seal"));
+  test_support::reseal(d / "cut.h5");
   const Run cut = run_cli("dem scene.toml --restart cut.h5", d);
   CHECK(cut.status == 2);
   CHECK(has(cut.err, "cut.h5: key 'checkpoint': /world/pairs/xi_m is missing"));
@@ -209,7 +215,8 @@ TEST_CASE("a damaged foreign or mismatched checkpoint is refused with exit statu
   write(d / "truncated.h5", bytes.substr(0, bytes.size() / 2));
   const Run truncated = run_cli("dem scene.toml --restart truncated.h5", d);
   CHECK(truncated.status == 2);
-  CHECK(has(truncated.err, "truncated.h5: key 'checkpoint': "));
+  CHECK(has(truncated.err, "truncated.h5: key 'checkpoint': the file holds "));
+  CHECK(has(truncated.err, "it was cut short or appended to after it was written"));
 
   // another scene (another packing seed): its text differs
   write(d / "other.toml", restart_scene(9));
@@ -217,7 +224,7 @@ TEST_CASE("a damaged foreign or mismatched checkpoint is refused with exit statu
   CHECK(other.status == 2);
   CHECK(has(other.err, "run/checkpoint.h5: key 'checkpoint': it was written for another scene text"));
   CHECK(has(other.err, "first difference at line 7"));
-  for (const Run* r : {&garbage, &foreign, &cut, &truncated, &other}) CHECK(r->out.empty());
+  for (const Run* r : {&garbage, &foreign, &changed, &cut, &truncated, &other}) CHECK(r->out.empty());
 }
 
 TEST_CASE("the checkpoint interval is read from the scene and the command line") {

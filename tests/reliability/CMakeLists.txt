@@ -2,12 +2,13 @@
 # failures (a full disk: checked writes, exit 1 naming the file, nothing incomplete under a final
 # name, stale temporaries removed), the numerical domains of the DEM and coupled scenes, no
 # non-finite number in an output marked complete, names that collide after sanitising, the
-# command line's messages, a damaged checkpoint refused at restore. Seconds in all.
+# command line's messages, a damaged checkpoint refused at restore, the seal of every HDF5 file. Seconds in all.
 add_executable(test_reliability
   test_write_failures.cpp
   test_dem_domain.cpp
   test_coupled_domain.cpp
   test_messages.cpp
+  test_sealed_files.cpp
 )
 target_link_libraries(test_reliability PRIVATE thixodem_driver thixodem_io thixodem_dem Catch2::Catch2WithMain
                                                thixodem_warnings)

@@ -16,6 +16,7 @@
 #include "io/input_error.hpp"
 #include "io/toml_reader.hpp"
 #include "support.hpp"
+#include "tests/support/sealed_files.hpp"
 
 using namespace reliability_test;
 namespace io = thixodem::io;
@@ -91,15 +92,19 @@ TEST_CASE("a checkpoint holding NaN or inf is refused at the restore, naming the
   REQUIRE_NOTHROW(io::read_dem_checkpoint(ck));
   const std::string dataset = "/world/particles/omega_rad_s";
   const auto poke = [&](double value) {
-    H5::H5File f(ck.string(), H5F_ACC_RDWR);
-    H5::DataSet ds = f.openDataSet(dataset);
-    hsize_t dims[2] = {0, 0};
-    ds.getSpace().getSimpleExtentDims(dims);
-    std::vector<double> v(dims[0] * dims[1]);
-    ds.read(v.data(), H5::PredType::NATIVE_DOUBLE);
-    v[3 * 6 + 2] = value;  // row 7
-    ds.write(v.data(), H5::PredType::NATIVE_DOUBLE);
+    {
+      H5::H5File f(ck.string(), H5F_ACC_RDWR);
+      H5::DataSet ds = f.openDataSet(dataset);
+      hsize_t dims[2] = {0, 0};
+      ds.getSpace().getSimpleExtentDims(dims);
+      std::vector<double> v(dims[0] * dims[1]);
+      ds.read(v.data(), H5::PredType::NATIVE_DOUBLE);
+      v[3 * 6 + 2] = value;  // row 7
+      ds.write(v.data(), H5::PredType::NATIVE_DOUBLE);
+    }  // closed: the file holds the change
+    test_support::reseal(ck);  // past the seal, to the check of the values
   };
+
   poke(std::numeric_limits<double>::quiet_NaN());
   CHECK_THROWS_WITH(io::read_dem_checkpoint(ck), Catch::Contains(dataset + " holds NaN at row 7"));
   const Run r = run_cli("dem scene.toml --restart run/checkpoint.h5 -q", dir);
