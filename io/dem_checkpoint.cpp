@@ -212,16 +212,14 @@ class FieldReader {
   }
   std::string text_dataset(const std::string& name) const {
     if (!g_.nameExists(name)) fail(path_ + "/" + name + " is missing");
-    try {
-      return read_text(g_, name);
-    } catch (const std::runtime_error&) {
-      fail(path_ + "/" + name + " is not text");
-    }
+    const H5::DataSet ds = g_.openDataSet(name);
+    if (const auto problem = stored_text_problem(ds, path_ + "/" + name)) fail(*problem);
+    return read_text(g_, name);
   }
   std::string text(const std::string& name) const {
     need_attribute(name);
     H5::Attribute a = g_.openAttribute(name);
-    if (a.getTypeClass() != H5T_STRING) fail(where_attribute(name) + " is not text");
+    if (const auto problem = stored_text_problem(a, where_attribute(name))) fail(*problem);
     std::string s;
     a.read(a.getStrType(), s);
     while (!s.empty() && s.back() == '\0') s.pop_back();  // write_attribute stores "" as one NUL

@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 
 #include "io/atomic_file.hpp"
@@ -82,9 +83,39 @@ void write_text(H5::Group& group, const std::string& name, const std::string& te
   ds.write(text.empty() ? std::string(1, '\0') : text, type);
 }
 
+namespace {
+
+// Why the text `what` (a dataset or attribute, of `type` and `space`, in the file of `object`)
+// cannot be read as thixodem stores texts, or nullopt. HDF5's C++ API allocates the size the
+// file states for a fixed-length text before it reads it, so a damaged size would allocate any
+// amount: a text is read only when it is one fixed-length value whose bytes fit in its file.
+template <class Object>
+std::optional<std::string> text_problem(const Object& object, const std::string& what) {
+  if (object.getTypeClass() != H5T_STRING) return what + " is not text";
+  const H5::StrType type = object.getStrType();
+  if (type.isVariableStr()) return what + " is a text of variable length (thixodem stores fixed-length texts)";
+  if (object.getSpace().getSimpleExtentNpoints() != 1) return what + " holds more than one text";
+  hsize_t file_bytes = 0;
+  const hid_t file = H5Iget_file_id(object.getId());
+  const bool sized = file >= 0 && H5Fget_filesize(file, &file_bytes) >= 0;
+  if (file >= 0) H5Fclose(file);
+  if (!sized || type.getSize() > file_bytes)
+    return what + " states a text of " + std::to_string(type.getSize()) + " bytes, more than its file holds";
+  return std::nullopt;
+}
+
+}  // namespace
+
+std::optional<std::string> stored_text_problem(const H5::DataSet& ds, const std::string& what) {
+  return text_problem(ds, what);
+}
+std::optional<std::string> stored_text_problem(const H5::Attribute& a, const std::string& what) {
+  return text_problem(a, what);
+}
+
 std::string read_text(const H5::Group& group, const std::string& name) {
   H5::DataSet ds = group.openDataSet(name);
-  if (ds.getTypeClass() != H5T_STRING) throw std::runtime_error("HDF5 dataset '" + name + "' is not text");
+  if (const auto problem = text_problem(ds, "HDF5 dataset '" + name + "'")) throw std::runtime_error(*problem);
   std::string s;
   ds.read(s, ds.getStrType());
   return without_trailing_nuls(std::move(s));
@@ -112,6 +143,7 @@ std::vector<double> read_dataset(const H5::Group& group, const std::string& name
 
 std::string read_string_attribute(const H5::H5Object& object, const std::string& name) {
   H5::Attribute a = object.openAttribute(name);
+  if (const auto problem = text_problem(a, "HDF5 attribute '" + name + "'")) throw std::runtime_error(*problem);
   std::string s;
   a.read(a.getStrType(), s);
   return s;

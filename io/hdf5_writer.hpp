@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -53,6 +54,12 @@ void write_attribute(H5::H5Object& object, const std::string& name, double value
 // f[name][()].decode()). read_text reads it back (std::runtime_error if it is not text).
 void write_text(H5::Group& group, const std::string& name, const std::string& text);
 std::string read_text(const H5::Group& group, const std::string& name);
+// Why a stored text (`what` names it in the message) cannot be read as the writers store texts
+// (one fixed-length value, not longer than its file), or nullopt. read_text and
+// read_string_attribute check it first: HDF5's C++ API allocates a text's stated size before it
+// reads, so a damaged size would otherwise allocate any amount.
+std::optional<std::string> stored_text_problem(const H5::DataSet& ds, const std::string& what);
+std::optional<std::string> stored_text_problem(const H5::Attribute& a, const std::string& what);
 
 // Each column of `table` becomes a dataset `group/<column name>`.
 void write_table(H5::Group& group, const Table& table);

@@ -165,3 +165,16 @@ TEST_CASE("a restart refuses damaged outputs beside the checkpoint (the index, a
   CHECK(r.status == 2);
   CHECK(has(r.err, part.filename().string() + ": key 'checkpoint': its contents do not match their SHA-256"));
 }
+
+TEST_CASE("a sealed file that states a text larger than itself is refused before anything is allocated for it") {
+  // found by the checkpoint fuzzer's resealed mode: a damaged text type of the scene text or an
+  // attribute made HDF5's C++ API allocate its stated size (gigabytes) before reading
+  for (const char* f : {"finding-sealed-text-size-huge.h5", "finding-sealed-text-size-2GB.h5"}) {
+    const fs::path p = fs::path(THIXODEM_SOURCE_DIR) / "fuzz/corpus/fuzz_checkpoint" / f;
+    INFO(p);
+    REQUIRE(fs::exists(p));
+    const std::vector<char> b = bytes_of(p);
+    REQUIRE_FALSE(io::seal_problem(b.data(), b.size()).has_value());  // past the seal
+    CHECK_THAT(refusal(p), Catch::Contains("bytes, more than its file holds"));
+  }
+}
