@@ -424,6 +424,11 @@ def _deviations(a, cfg, runs, results):
         "0.02–1 µm and every bond of a moving sample breaks in every macro step. The factor carries the "
         "brittle-bond idealisation (a bond broken for good until the next macro step re-makes it), not a "
         "floc's strength (docs/CALIBRATION.md §8).",
+        "- **A rested sample holds or slumps.** Near Table 1's 10-min spread the bonded sample is at its "
+        "yield under its own weight, and a packing decides whether the network holds (a heap some 55 mm "
+        "high) or fails as a whole (a 26 mm layer): with four seeds one packing of series 1 and one of "
+        "series 3 slumped to 208 and 260 mm while the others kept 130–140 and 185–202 mm. The mean over "
+        "seeds then depends on how many slump; the brittle bonds make the threshold (docs/CALIBRATION.md §8).",
         "- **Unit readings.** `si` is audit convention 1; `paper-table` the paper's table units "
         "(docs/KINETICS.md): the trends are marked per reading, and a trend counts as reproduced when one "
         "reading reproduces it.",
