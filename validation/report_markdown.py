@@ -388,8 +388,12 @@ def _deviations(a, cfg, runs, results):
         "after a rest the torque falls for the first 60–90° of rotation and fluctuates by about ±12 % after it, "
         "so the windowed torques read 10–23 % above the mean over 120–150° at 10 rpm (two seeds measured), and "
         "the bias is not the same at every rest time: it can reverse the small differences the trends compare "
-        "(docs/COUPLING.md §7, bench/RESULTS.md \"The converged reference\"). About 90° per level would be "
-        "needed for 5 %, which costs hours per loop here.",
+        "(docs/COUPLING.md §7, bench/RESULTS.md \"The converged reference\"). Over a whole loop, against 90° "
+        "at every speed (series 1 after 10 min, density scale 100, one packing), the short windows read the "
+        "level torques 2–240 % high and the loop area 9–15 × the reference's 93 grids; the converged loop is "
+        "nearly flat (bench/RESULTS.md \"The window over a whole loop\"): the areas and trends below are "
+        "those of the transients after each speed change. A reference-quality loop costs about half an hour "
+        "of one core per test time at density scale 100 here.",
         f"- **Wall stiffness.** The scenes' walls are k_n = {', '.join(kw)} N/m instead of Table 3's 2e6 N/m "
         "(whose critical step is about 1 µs); measured on one packing, 2e3 → 2e5 N/m moves the torque by "
         "0.5–5 %, inside the packing spread (§7).",
