@@ -6,8 +6,9 @@
 #include <limits>
 #include <map>
 #include <numbers>
-#include <regex>
+#include <optional>
 #include <set>
+#include <utility>
 
 #include "io/contact_ranges.hpp"
 #include "io/hdf5_writer.hpp"
@@ -457,9 +458,39 @@ void check_dem_output_domain(const DemScene& s, double dt, std::uint64_t steps, 
                            gnum(n * dt / dem_domain::max_checkpoints) + " s");
 }
 
+namespace {
+
+// The number that `msg` holds at `at` (digits only), and where it ends; nullopt when none.
+// Plain scanning, not std::regex: libstdc++'s matcher recurses once per character and overflows
+// the stack on a message that quotes a long wall name from the scene.
+std::optional<std::pair<std::uint64_t, std::size_t>> number_at(const std::string& msg, std::size_t at) {
+  std::size_t end = at;
+  while (end < msg.size() && end - at < 19 && msg[end] >= '0' && msg[end] <= '9') ++end;
+  if (end == at) return std::nullopt;
+  return std::make_pair(std::stoull(msg.substr(at, end - at)), end);
+}
+
+// The name quoted after the first (or the last) "wall '" of `msg`, up to the next quote.
+std::optional<std::string> quoted_wall(const std::string& msg, bool last) {
+  static const std::string open = "wall '";
+  std::size_t at = last ? msg.rfind(open) : msg.find(open);
+  while (at != std::string::npos) {
+    const std::size_t close = msg.find('\'', at + open.size());
+    if (close != std::string::npos) return msg.substr(at + open.size(), close - at - open.size());
+    if (!last || at == 0) break;
+    at = msg.rfind(open, at - 1);
+  }
+  return std::nullopt;
+}
+
+bool is_word_char(char c) {
+  return (c >= '0' && c <= '9') || (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || c == '_';
+}
+
+}  // namespace
+
 InputError setup_error_to_input_error(const DemScene& s, const dem::SetupError& e) {
   const std::string msg = e.what();
-  std::smatch m;
   auto wall_location = [&](const std::string& name) -> std::optional<DemSceneLocation> {
     for (std::size_t k = 0; k < s.walls.size() && k < s.wall_locs.size(); ++k)
       if (s.walls[k].name == name) return s.wall_locs[k];
@@ -468,34 +499,40 @@ InputError setup_error_to_input_error(const DemScene& s, const dem::SetupError& 
   // the time step
   if (msg.find("time step") != std::string::npos)
     return InputError(s.source_name, s.dt_loc.line, s.dt_loc.key, msg);
-  // a particle outside / overlapping a wall: at the particle's entry, naming the wall's line
-  static const std::regex particle_wall(R"(^particle (\d+) .*wall '([^']*)')");
-  if (std::regex_search(msg, m, particle_wall)) {
-    const auto loc = particle_location(s, std::stoull(m[1].str()));
-    std::string text = msg;
-    if (auto w = wall_location(m[2].str()))
-      text += " (wall '" + m[2].str() + "' is " + w->key + ", line " + std::to_string(w->line) + ")";
-    if (loc.key == s.particles_loc.key)
-      text += "; the [particles] region must lie inside the walls that contain the particles";
-    return InputError(s.source_name, loc.line, loc.key, text);
+  // "particle N ...": the particle's index, when the message names one
+  std::optional<std::pair<std::uint64_t, std::size_t>> particle;
+  if (msg.rfind("particle ", 0) == 0) particle = number_at(msg, 9);
+  // a particle outside / overlapping a wall ("particle N ... wall 'NAME'"): at the particle's
+  // entry, naming the wall's line
+  if (particle && particle->second < msg.size() && msg[particle->second] == ' ') {
+    if (const auto name = quoted_wall(msg.substr(particle->second + 1), true)) {
+      const auto loc = particle_location(s, particle->first);
+      std::string text = msg;
+      if (auto w = wall_location(*name)) text += " (wall '" + *name + "' is " + w->key + ", line " + std::to_string(w->line) + ")";
+      if (loc.key == s.particles_loc.key)
+        text += "; the [particles] region must lie inside the walls that contain the particles";
+      return InputError(s.source_name, loc.line, loc.key, text);
+    }
   }
-  // two particles overlapping at the start: at the later entry
-  static const std::regex pair(R"(^particles (\d+) and (\d+) overlap)");
-  if (std::regex_search(msg, m, pair)) {
-    const std::uint64_t a = std::stoull(m[1].str()), b = std::stoull(m[2].str());
-    const auto loc = particle_location(s, std::max(a, b));
+  // two particles overlapping at the start ("particles A and B overlap"): at the later entry
+  if (msg.rfind("particles ", 0) == 0) {
+    const auto a = number_at(msg, 10);
+    if (a && msg.compare(a->second, 5, " and ") == 0) {
+      const auto b = number_at(msg, a->second + 5);
+      if (b && msg.compare(b->second, 8, " overlap") == 0) {
+        const auto loc = particle_location(s, std::max(a->first, b->first));
+        return InputError(s.source_name, loc.line, loc.key, msg);
+      }
+    }
+  }
+  // a single particle (radius, density, domain): "particle N" and a word's end
+  if (particle && (particle->second == msg.size() || !is_word_char(msg[particle->second]))) {
+    const auto loc = particle_location(s, particle->first);
     return InputError(s.source_name, loc.line, loc.key, msg);
   }
-  // a single particle (radius, density, domain)
-  static const std::regex one(R"(^particle (\d+)\b)");
-  if (std::regex_search(msg, m, one)) {
-    const auto loc = particle_location(s, std::stoull(m[1].str()));
-    return InputError(s.source_name, loc.line, loc.key, msg);
-  }
-  static const std::regex wall(R"(wall '([^']*)')");
-  if (msg.rfind("particle-wall", 0) != 0 && std::regex_search(msg, m, wall)) {
-    if (auto w = wall_location(m[1].str())) return InputError(s.source_name, w->line, w->key, msg);
-  }
+  if (msg.rfind("particle-wall", 0) != 0)
+    if (const auto name = quoted_wall(msg, false))
+      if (auto w = wall_location(*name)) return InputError(s.source_name, w->line, w->key, msg);
   if (msg.find("particle-particle contact") != std::string::npos)
     return InputError(s.source_name, s.contact_particle_loc.line, s.contact_particle_loc.key, msg);
   if (msg.find("particle-wall contact") != std::string::npos)

@@ -113,3 +113,20 @@ TEST_CASE("a checkpoint holding NaN or inf is refused at the restore, naming the
   poke(std::numeric_limits<double>::infinity());
   CHECK_THROWS_WITH(io::read_dem_checkpoint(ck), Catch::Contains(dataset + " holds +inf at row 7"));
 }
+
+TEST_CASE("a setup error that quotes a wall name of 300 kB is placed at its lines, not a stack overflow") {
+  // the messages were matched with std::regex, whose libstdc++ matcher recurses once per
+  // character: a long wall name (found by fuzz_dem_scene under ASan at 6.5 kB) overflowed the
+  // stack, and in a Release build at 300 kB (exit 139)
+  const fs::path dir = scratch("long_wall_name");
+  const std::string name(300000, 'w');
+  std::string scene = replaced(cup_scene(), "name = \"cup\"\nkind = \"cylinder\"", "name = \"" + name + "\"\nkind = \"cylinder\"");
+  scene = replaced(scene, "x_mm = [0.0, 0.0, 20.0]", "x_mm = [30.0, 0.0, 20.0]");  // outside the cup
+  { std::ofstream(dir / "scene.toml") << scene; }
+  const Run r = run_cli("dem scene.toml -o run -q --threads 1", dir);
+  CHECK(r.status == 2);
+  CHECK(has(r.err, "scene.toml:" + std::to_string(line_of(scene, "[[sphere]]")) + ": key 'sphere[1]': particle 40"));
+  CHECK(has(r.err, "is outside wall '" + name + "'"));
+  CHECK(has(r.err, "' is walls[2], line " + std::to_string(line_of(scene, "name = \"" + name) - 1)));  // its [[walls]] line
+  CHECK(r.out.empty());
+}
