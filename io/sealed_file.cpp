@@ -126,14 +126,25 @@ std::optional<std::string> seal_problem(const void* bytes, std::size_t size) {
   return compare_digests(actual, seal.digest);
 }
 
-std::vector<char> read_sealed_file(const std::filesystem::path& file, const std::string& key, std::size_t max_bytes) {
-  const auto refuse = [&](const std::string& problem) { return InputError(file.string(), std::nullopt, key, problem); };
+namespace {
+
+// The size of `file`, a regular file that exists (refuse(problem) names what is wrong otherwise).
+template <class Refuse>
+std::uintmax_t regular_file_size(const std::filesystem::path& file, const Refuse& refuse) {
   std::error_code ec;
   const auto status = std::filesystem::status(file, ec);
   if (ec || !std::filesystem::exists(status)) throw refuse("the file does not exist");
   if (!std::filesystem::is_regular_file(status)) throw refuse("not a regular file");
   const std::uintmax_t size = std::filesystem::file_size(file, ec);
   if (ec) throw refuse("its size cannot be read (" + ec.message() + ")");
+  return size;
+}
+
+}  // namespace
+
+std::vector<char> read_sealed_file(const std::filesystem::path& file, const std::string& key, std::size_t max_bytes) {
+  const auto refuse = [&](const std::string& problem) { return InputError(file.string(), std::nullopt, key, problem); };
+  const std::uintmax_t size = regular_file_size(file, refuse);
   if (size > max_bytes)
     throw refuse("the file holds " + std::to_string(size) + " bytes, more than the " + std::to_string(max_bytes) +
                  " a file of thixodem's can hold here");
@@ -148,12 +159,7 @@ std::vector<char> read_sealed_file(const std::filesystem::path& file, const std:
 
 void check_sealed_file(const std::filesystem::path& file, const std::string& key) {
   const auto refuse = [&](const std::string& problem) { return InputError(file.string(), std::nullopt, key, problem); };
-  std::error_code ec;
-  const auto status = std::filesystem::status(file, ec);
-  if (ec || !std::filesystem::exists(status)) throw refuse("the file does not exist");
-  if (!std::filesystem::is_regular_file(status)) throw refuse("not a regular file");
-  const std::uintmax_t size = std::filesystem::file_size(file, ec);
-  if (ec) throw refuse("its size cannot be read (" + ec.message() + ")");
+  const std::uintmax_t size = regular_file_size(file, refuse);
   std::ifstream in(file, std::ios::binary);
   std::vector<char> buffer(std::size_t{1} << 20);
   const std::size_t head_bytes = static_cast<std::size_t>(std::min<std::uintmax_t>(size, seal_block_bytes));
