@@ -85,8 +85,8 @@ void write_text(H5::Group& group, const std::string& name, const std::string& te
 
 namespace {
 
-// Why the text `what` (a dataset or attribute, of `type` and `space`, in the file of `object`)
-// cannot be read as thixodem stores texts, or nullopt. HDF5's C++ API allocates the size the
+// Why the text `object` (a dataset or an attribute; `what` names it) cannot be read as thixodem
+// stores texts, or nullopt. HDF5's C++ API allocates the size the
 // file states for a fixed-length text before it reads it, so a damaged size would allocate any
 // amount: a text is read only when it is one fixed-length value whose bytes fit in its file.
 template <class Object>
