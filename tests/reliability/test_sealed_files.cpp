@@ -8,7 +8,6 @@
 #include <H5Cpp.h>
 
 #include <fstream>
-#include <iterator>
 #include <string>
 #include <vector>
 
@@ -24,8 +23,8 @@ namespace io = thixodem::io;
 namespace {
 
 std::vector<char> bytes_of(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  const std::string text = test_support::slurp(file);
+  return {text.begin(), text.end()};
 }
 
 void write_bytes(const fs::path& file, const std::vector<char>& bytes) {

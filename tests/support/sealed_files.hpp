@@ -4,20 +4,18 @@
 // it so (io/sealed_file.hpp). Without it the reader refuses the file at its seal.
 #include <filesystem>
 #include <fstream>
-#include <iterator>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "io/sealed_file.hpp"
+#include "tests/support/cli_process.hpp"
 
 namespace test_support {
 
 inline void reseal(const std::filesystem::path& file) {
-  std::vector<char> bytes;
-  {
-    std::ifstream in(file, std::ios::binary);
-    bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-  }
+  const std::string text = slurp(file);
+  std::vector<char> bytes(text.begin(), text.end());
   thixodem::io::seal_image(bytes);
   std::ofstream out(file, std::ios::binary | std::ios::trunc);
   out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
