@@ -44,9 +44,11 @@ void put(H5::Group& g, const char* name, double v) { io::write_attribute(g, name
 // the bonds and the clumps -------------------------------------------------------------------
 
 void write_levels(H5::Group& g, const std::vector<LevelResult>& levels) {
-  std::vector<double> rpm, up, torque, sd, rate, analytic, window, steady;
+  std::vector<double> rpm, dem_rpm, up, torque, sd, sem, rate, analytic, window, steady;
   for (const LevelResult& l : levels) {
     rpm.push_back(l.rpm);
+    dem_rpm.push_back(l.dem_rpm);
+    sem.push_back(l.torque_sem_Nm);
     up.push_back(l.direction == SweepDirection::up ? 1.0 : 0.0);
     torque.push_back(l.torque_Nm);
     sd.push_back(l.torque_std_Nm);
@@ -59,6 +61,8 @@ void write_levels(H5::Group& g, const std::vector<LevelResult>& levels) {
   io::write_dataset(g, "up", up);
   io::write_dataset(g, "torque_Nm", torque);
   io::write_dataset(g, "torque_std_Nm", sd);
+  io::write_dataset(g, "torque_sem_Nm", sem);
+  io::write_dataset(g, "dem_rpm", dem_rpm);
   io::write_dataset(g, "shear_rate_dem_per_s", rate);
   io::write_dataset(g, "shear_rate_analytic_per_s", analytic);
   io::write_dataset(g, "dem_window_s", window);
@@ -70,13 +74,16 @@ std::vector<LevelResult> read_levels(const H5::Group& g) {
              torque = io::read_dataset(g, "torque_Nm"), sd = io::read_dataset(g, "torque_std_Nm"),
              rate = io::read_dataset(g, "shear_rate_dem_per_s"),
              analytic = io::read_dataset(g, "shear_rate_analytic_per_s"),
-             window = io::read_dataset(g, "dem_window_s"), steady = io::read_dataset(g, "steady");
+             window = io::read_dataset(g, "dem_window_s"), steady = io::read_dataset(g, "steady"),
+             sem = io::read_dataset(g, "torque_sem_Nm"), dem_rpm = io::read_dataset(g, "dem_rpm");
   std::vector<LevelResult> out(rpm.size());
   for (std::size_t k = 0; k < rpm.size(); ++k) {
     out[k].rpm = rpm.at(k);
     out[k].direction = up.at(k) != 0.0 ? SweepDirection::up : SweepDirection::down;
     out[k].torque_Nm = torque.at(k);
     out[k].torque_std_Nm = sd.at(k);
+    out[k].torque_sem_Nm = sem.at(k);
+    out[k].dem_rpm = dem_rpm.at(k);
     out[k].shear_rate_dem_per_s = rate.at(k);
     out[k].shear_rate_analytic_per_s = analytic.at(k);
     out[k].dem_window_s = window.at(k);

@@ -90,7 +90,9 @@ void CoupledSample::kinetics_advance(double physical_s, double shear_rate_per_s,
   r.shear_rate_kinetics_per_s = physical_s > 0.0 ? shear_rate_per_s : 0.0;
 }
 
-MacroRecord CoupledSample::end_macro_step(double physical_s) {
+MacroRecord CoupledSample::end_macro_step(double physical_s, double rate_scale) {
+  if (!(rate_scale > 0.0) || !std::isfinite(rate_scale))
+    throw std::invalid_argument("CoupledSample::end_macro_step: the rate scale must be finite and > 0");
   MacroRecord r;
   const auto& p = world_.particles();
   for (std::size_t i = 0; i < p.size(); ++i) x_end_[p.id[i]] = p.x[i];
@@ -98,11 +100,11 @@ MacroRecord CoupledSample::end_macro_step(double physical_s) {
   if (r.dem_window_s > 0.0) {
     const coupling::StrainRateField f = coupling::strain_rate_from_displacements(
         x_begin_, x_end_, radius_, mass_, r.dem_window_s, options_.strain);
-    r.shear_rate_dem_per_s = f.mean_per_s;
-    r.shear_rate_p90_per_s = f.p90_per_s;
+    r.shear_rate_dem_per_s = rate_scale * f.mean_per_s;
+    r.shear_rate_p90_per_s = rate_scale * f.p90_per_s;
     r.strain_not_fitted = f.not_fitted;
     for (std::size_t k = 0; k < f.shear_rate_per_s.size(); ++k)
-      local_shear_[k] = std::isfinite(f.shear_rate_per_s[k]) ? f.shear_rate_per_s[k] : 0.0;
+      local_shear_[k] = std::isfinite(f.shear_rate_per_s[k]) ? rate_scale * f.shear_rate_per_s[k] : 0.0;
   }
   kinetics_advance(physical_s, options_.fixed_shear_rate_per_s.value_or(r.shear_rate_dem_per_s), r);
   apply_topology(r);

@@ -94,8 +94,10 @@ class CoupledSample {
   void step_dem(std::uint64_t steps);
   // Ends the macro step begun by begin_macro_step: shear rate, kinetics over `physical_s` of
   // physical time (0: none — a level whose physical duration is used up), reclassification,
-  // stiffness.
-  MacroRecord end_macro_step(double physical_s);
+  // stiffness. `rate_scale` multiplies the measured strain rates (mean, p90, local) before
+  // anything reads them: the level's speed over the DEM's when the DEM shears a slow level
+  // faster to the same strain (docs/COUPLING.md §4); 1 otherwise.
+  MacroRecord end_macro_step(double physical_s, double rate_scale = 1.0);
   // A rest of `physical_s` with the DEM frozen, then the reclassification and stiffness.
   MacroRecord rest(double physical_s);
   // Kinetics only over `physical_s` at `shear_rate_per_s` (the rest of a speed level whose DEM

@@ -2,12 +2,26 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <utility>
 
 namespace thixodem::driver {
 
 const char* to_string(SweepDirection d) { return d == SweepDirection::up ? "up" : "down"; }
+const char* to_string(SteadyTest t) {
+  switch (t) {
+    case SteadyTest::sem: return "sem";
+    case SteadyTest::whole: return "whole";
+    case SteadyTest::drift: break;
+  }
+  return "drift";
+}
+
+namespace {
+// Sample times are sums of time steps: a batch boundary is compared with this relative slack.
+constexpr double boundary_slack = 1e-9;
+}  // namespace
 
 std::vector<SpeedLevel> paper_protocol() {
   const double up[] = {0.5, 1.0, 2.5, 5.0, 10.0};
@@ -35,6 +49,9 @@ LevelTorqueSeries::LevelTorqueSeries(double omega_rad_s, SteadyCriterion criteri
   if (!(c_.window_angle_rad > 0.0) || !(c_.rel_tol > 0.0) || c_.min_angle_rad < 0.0 ||
       c_.max_window_s < 0.0)
     throw std::invalid_argument("steadiness: window angle and tolerance must be > 0");
+  if (c_.batch_angle_rad < 0.0 || !std::isfinite(c_.batch_angle_rad) ||
+      (c_.test != SteadyTest::drift && (!(c_.batch_angle_rad > 0.0) || c_.min_batches < 2)))
+    throw std::invalid_argument("steadiness: the sem test needs a batch angle > 0 and at least 2 batches");
 }
 
 void LevelTorqueSeries::add(double t_s, double torque_Nm) {
@@ -57,8 +74,85 @@ bool LevelTorqueSeries::time_is_up() const {
   return c_.max_window_s > 0.0 && window_s() >= c_.max_window_s;
 }
 
+std::size_t LevelTorqueSeries::index_at(double t_s) const {
+  return static_cast<std::size_t>(std::lower_bound(t_.begin(), t_.end(), t_s) - t_.begin());
+}
+
+LevelTorqueSeries::Window LevelTorqueSeries::window() const {
+  Window w;
+  w.end = t_.size();
+  if (t_.empty()) return w;
+  const double t_batch = c_.batch_angle_rad / omega_;
+  if (c_.test == SteadyTest::drift) {  // batch angle 0: no standard error
+    w.first = window_begin();
+    w.batches = c_.batch_angle_rad > 0.0 ? static_cast<std::size_t>(std::floor(
+                                               c_.window_angle_rad / c_.batch_angle_rad + boundary_slack))
+                                         : 0;
+    w.begin_s = t_.back() - c_.window_angle_rad / omega_;
+    w.end_s = t_.back();
+    return w;
+  }
+  const double t_warm = c_.min_angle_rad / omega_;
+  const double full = (t_.back() - t_warm) / t_batch;
+  w.begin_s = w.end_s = t_warm;
+  if (!(full > 0.0)) {  // still in the warm-up: nothing averaged yet
+    w.first = w.end = t_.size();
+    return w;
+  }
+  w.batches = static_cast<std::size_t>(std::floor(full + boundary_slack));
+  w.first = index_at(t_warm * (1.0 + boundary_slack) + boundary_slack * t_batch);
+  w.end = index_at(t_warm + (static_cast<double>(w.batches) + boundary_slack) * t_batch);
+  // a sample at the last full batch's end (within the slack) belongs to it
+  while (w.end < t_.size() &&
+         t_[w.end] <= t_warm + (static_cast<double>(w.batches) + boundary_slack) * t_batch)
+    ++w.end;
+  w.end = std::max(w.end, w.first);  // less than one batch after the warm-up: empty
+  w.end_s = t_warm + static_cast<double>(w.batches) * t_batch;
+  return w;
+}
+
+std::vector<double> LevelTorqueSeries::batch_means(std::size_t first, std::size_t end, double t_first_s) const {
+  const double t_batch = c_.batch_angle_rad / omega_;
+  std::vector<double> sum, count;
+  for (std::size_t k = first; k < end; ++k) {
+    // a sample closes the chunk of steps that ends at its time: the one at a boundary ends a batch
+    const double j = std::ceil((t_[k] - t_first_s) / t_batch - boundary_slack) - 1.0;
+    const std::size_t b = j > 0.0 ? static_cast<std::size_t>(j) : 0;
+    if (b >= sum.size()) sum.resize(b + 1, 0.0), count.resize(b + 1, 0.0);
+    sum[b] += torque_[k];
+    count[b] += 1.0;
+  }
+  std::vector<double> means;
+  for (std::size_t b = 0; b < sum.size(); ++b)
+    if (count[b] > 0.0) means.push_back(sum[b] / count[b]);
+  return means;
+}
+
+double LevelTorqueSeries::sem_Nm() const {
+  const Window w = window();
+  if (w.batches < 2 || w.end <= w.first) return std::numeric_limits<double>::quiet_NaN();
+  const double t_first = c_.test == SteadyTest::drift ? t_.back() - c_.window_angle_rad / omega_
+                                                      : c_.min_angle_rad / omega_;
+  std::vector<double> means = batch_means(w.first, w.end, t_first);
+  if (means.size() > w.batches) means.resize(w.batches);  // drift: the partial batch at the end
+  if (means.size() < 2) return std::numeric_limits<double>::quiet_NaN();
+  double m = 0.0;
+  for (double x : means) m += x;
+  m /= static_cast<double>(means.size());
+  double s = 0.0;
+  for (double x : means) s += (x - m) * (x - m);
+  const double n = static_cast<double>(means.size());
+  return std::sqrt(s / (n - 1.0) / n);
+}
+
 bool LevelTorqueSeries::steady() const {
   if (t_.size() < 4) return false;
+  if (c_.test != SteadyTest::drift) {  // sem, whole
+    const Window w = window();
+    if (w.batches < c_.min_batches || w.end - w.first < 4) return false;
+    const double se = sem_Nm();
+    return std::isfinite(se) && se <= c_.rel_tol * std::abs(mean_Nm());
+  }
   const double turned = omega_ * t_.back();
   if (turned < c_.min_angle_rad + c_.window_angle_rad) return false;
   const std::size_t b = window_begin();
@@ -76,20 +170,21 @@ bool LevelTorqueSeries::steady() const {
 
 double LevelTorqueSeries::mean_Nm() const {
   if (t_.empty()) return 0.0;
-  const std::size_t b = window_begin();
+  Window w = window();
+  if (w.end <= w.first) w = Window{0, t_.size(), 0};  // nothing averaged yet: every sample
   double s = 0.0;
-  for (std::size_t k = b; k < t_.size(); ++k) s += torque_[k];
-  return s / static_cast<double>(t_.size() - b);
+  for (std::size_t k = w.first; k < w.end; ++k) s += torque_[k];
+  return s / static_cast<double>(w.end - w.first);
 }
 
 double LevelTorqueSeries::std_Nm() const {
-  if (t_.size() < 2) return 0.0;
-  const std::size_t b = window_begin();
-  const std::size_t n = t_.size() - b;
+  Window w = window();
+  if (w.end <= w.first) w = Window{0, t_.size(), 0};
+  const std::size_t n = w.end - w.first;
   if (n < 2) return 0.0;
   const double m = mean_Nm();
   double s = 0.0;
-  for (std::size_t k = b; k < t_.size(); ++k) s += (torque_[k] - m) * (torque_[k] - m);
+  for (std::size_t k = w.first; k < w.end; ++k) s += (torque_[k] - m) * (torque_[k] - m);
   return std::sqrt(s / static_cast<double>(n - 1));
 }
 

@@ -7,13 +7,33 @@
 // 10 → 0.5 over the 10 rpm level and the down levels.
 //
 // Steady torque: the paper records "the stable angle value when the angle pointer reached the
-// stable value". Here a level is steady when, over a trailing window of `window_angle_rad` of
-// rotor rotation, the mean torque of its second half differs from that of its first half by at
-// most `rel_tol` of the window's mean (a drift test at a fixed strain: in a frictional bed the
-// torque follows the strain, not the time), once the rotor has turned at least
-// `min_angle_rad` at this speed. The level's torque is the mean over that window, with its
-// standard deviation. A level that reaches `max_window_s` of DEM time without that is reported
-// as not steady, with the same statistics over its last window.
+// stable value". Two tests, both at a fixed strain (in a frictional bed the torque follows the
+// rotor's turn, not the time), both only once the rotor has turned `min_angle_rad` at this
+// speed (the warm-up after a speed change, discarded):
+// * drift: over a trailing window of `window_angle_rad` of rotor rotation, the mean torque of
+//   its second half differs from that of its first half by at most `rel_tol` of the window's
+//   mean. The level's torque is the mean over that window.
+// * sem: the torque of a sheared bed is a correlated noise (stick–slip events a few degrees
+//   long, ±20 % sample to sample), which a drift test over a short window takes for steady.
+//   This test is the steady-state output analysis of simulation (sequential batch means: Law,
+//   Simulation Modeling and Analysis, §9.5): every sample after the warm-up is averaged; the
+//   samples fall into consecutive batches of `batch_angle_rad` of rotation (longer than the
+//   noise's correlation, so the batch means are nearly independent), and the level is steady
+//   once there are at least `min_batches` full batches and the standard error of the mean
+//   (the batch means' standard deviation / √batches) is at most `rel_tol` of the mean. A drift
+//   still going on inflates the batches' spread, so the test waits for it. A sequential test
+//   stops when the estimate happens to be low; with 5 batches mean ± 2 standard errors held
+//   the true mean of correlated noise 86 % of the time, with 10 (the default) above 88 %
+//   (tests/coupled/test_viscometer_analysis.cpp).
+// * whole: the sem test's statistics, but the level never ends early: it ends when the rotor has
+//   turned as far as the level's physical duration turns it (the caller's rule) or at
+//   `max_window_s`; `steady` then says whether the standard error is within `rel_tol`. The
+//   bed's structure keeps changing over the thousands of degrees a level turns (a hysteresis
+//   loop is made by that rotation, bench/RESULTS.md), which no shorter window can see.
+// The level's torque is the test's mean, with the standard deviation of the samples in it and
+// the standard error of that mean (batch means of `batch_angle_rad` over the same samples; NaN
+// with fewer than two full batches). A level that reaches `max_window_s` of DEM time without
+// passing its test is reported as not steady, with the same statistics.
 //
 // Loop area: A_up and A_down by trapezoids over rpm between the lowest and the highest speed,
 // in N·m·rpm; loop = A_up − A_down; in the paper's grid units, one grid = 50 µN·m × 0.5 rpm
@@ -40,10 +60,16 @@ std::vector<SpeedLevel> paper_protocol();
 // speeds that do not increase.
 std::vector<SpeedLevel> up_down_protocol(std::span<const double> up_rpm);
 
+enum class SteadyTest { drift, sem, whole };
+const char* to_string(SteadyTest t);
+
 struct SteadyCriterion {
+  SteadyTest test = SteadyTest::drift;
   double min_angle_rad = 0.0;    // rotor turn at the level's speed before steadiness counts
-  double window_angle_rad = 0.0; // trailing averaging window, rotor angle
-  double rel_tol = 0.05;         // allowed drift between the window's halves, of its mean
+  double window_angle_rad = 0.0; // drift: the trailing averaging window, rotor angle
+  double batch_angle_rad = 0.0;  // sem: one batch, rotor angle (both: the standard error's; drift: 0 = none)
+  std::size_t min_batches = 10;   // sem: full batches before the test may pass
+  double rel_tol = 0.05;         // drift: between the window's halves; sem: standard error; of the mean
   double max_window_s = 0.0;     // DEM time per level at most (0: no limit)
 };
 
@@ -53,16 +79,28 @@ class LevelTorqueSeries {
   LevelTorqueSeries(double omega_rad_s, SteadyCriterion criterion);
   // t_s: DEM time since the level started; torque_Nm: the rotor's torque about its axis.
   void add(double t_s, double torque_Nm);
-  bool steady() const;           // the drift test passes on the trailing window
+  bool steady() const;           // the criterion's test passes
   bool time_is_up() const;       // max_window_s reached
-  bool done() const { return steady() || time_is_up(); }
-  double mean_Nm() const;        // over the trailing window (all samples if shorter)
-  double std_Nm() const;
+  bool done() const { return (c_.test != SteadyTest::whole && steady()) || time_is_up(); }
+  double mean_Nm() const;        // over the averaging window (all samples if none yet)
+  double std_Nm() const;         // of the samples in the averaging window
+  double sem_Nm() const;         // standard error of mean_Nm() by batch means (NaN: < 2 batches)
   double window_s() const;       // DEM time of the level so far
   std::size_t samples() const { return t_.size(); }
+  // The averaging window: samples [first, end). drift: the trailing window; sem: from the end
+  // of the warm-up to the end of the last full batch.
+  struct Window {
+    std::size_t first = 0, end = 0;
+    std::size_t batches = 0;     // full batches of batch_angle_rad in it
+    double begin_s = 0.0, end_s = 0.0;  // the DEM times it spans (since the level started)
+  };
+  Window window() const;
 
  private:
   std::size_t window_begin() const;  // first sample of the trailing window
+  std::size_t index_at(double t_s) const;  // first sample at or after t_s
+  // Batch means over [first, end) with batches of batch_angle_rad from t_first_s.
+  std::vector<double> batch_means(std::size_t first, std::size_t end, double t_first_s) const;
   double omega_;
   SteadyCriterion c_;
   std::vector<double> t_, torque_;
@@ -73,7 +111,9 @@ struct LevelResult {
   SweepDirection direction = SweepDirection::up;
   double torque_Nm = 0.0;      // positive magnitude
   double torque_std_Nm = 0.0;
-  double shear_rate_dem_per_s = 0.0;       // sample mean over the level's steady window
+  double torque_sem_Nm = 0.0;  // standard error of torque_Nm (NaN: too short a window to say)
+  double dem_rpm = 0.0;        // the speed the DEM turned the rotor at (≥ rpm: [protocol] dem_min_rpm)
+  double shear_rate_dem_per_s = 0.0;       // sample mean over the level's averaging window, at rpm
   double shear_rate_analytic_per_s = 0.0;  // 2ω (wide-gap estimate, a cross-check)
   double dem_window_s = 0.0;
   bool steady = false;

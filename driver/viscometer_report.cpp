@@ -2,6 +2,7 @@
 
 #include "driver/coupled_section.hpp"
 
+#include <cmath>
 #include <cstdio>
 
 
@@ -28,6 +29,8 @@ nlohmann::json viscometer_summary(const io::CoupledScene& s, const std::vector<T
                         {"direction", to_string(l.direction)},
                         {"torque_Nm", l.torque_Nm},
                         {"torque_std_Nm", l.torque_std_Nm},
+                        {"torque_sem_Nm", std::isfinite(l.torque_sem_Nm) ? json(l.torque_sem_Nm) : json(nullptr)},
+                        {"dem_rpm", l.dem_rpm},
                         {"shear_rate_dem_per_s", l.shear_rate_dem_per_s},
                         {"shear_rate_analytic_per_s", l.shear_rate_analytic_per_s},
                         {"dem_window_s", l.dem_window_s},
@@ -47,7 +50,8 @@ nlohmann::json viscometer_summary(const io::CoupledScene& s, const std::vector<T
 std::string viscometer_torque_table(const std::vector<TestResult>& tests) {
   std::string out;
   char b[160];
-  out += "torque (uN m) per level; columns: rest time\n   rpm  dir ";
+  out += "torque (uN m) per level +- its standard error (batch means; ? = too short a window to say)\n"
+         "columns: rest time\n   rpm  dir ";
   for (const TestResult& t : tests) {
     std::snprintf(b, sizeof b, " %10.0f min", t.rest_min);
     out += b;
@@ -60,8 +64,11 @@ std::string viscometer_torque_table(const std::vector<TestResult>& tests) {
     out += b;
     for (const TestResult& t : tests) {
       const LevelResult& l = t.levels.at(k);
-      std::snprintf(b, sizeof b, " %8.1f%s±%-5.0f", l.torque_Nm * 1e6, l.steady ? " " : "*",
-                    l.torque_std_Nm * 1e6);
+      if (std::isfinite(l.torque_sem_Nm))
+        std::snprintf(b, sizeof b, " %8.1f%s±%-5.0f", l.torque_Nm * 1e6, l.steady ? " " : "*",
+                      l.torque_sem_Nm * 1e6);
+      else
+        std::snprintf(b, sizeof b, " %8.1f%s±%-5s", l.torque_Nm * 1e6, l.steady ? " " : "*", "?");
       out += b;
     }
     out += "\n";

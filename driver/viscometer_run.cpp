@@ -15,7 +15,7 @@ constexpr std::uint64_t samples_per_macro_step = 20;
 }  // namespace
 
 std::vector<std::string> viscometer_row_columns() {
-  return {"kind", "test", "level", "rest_min", "rpm", "direction_up", "t_s", "t_dem_s",
+  return {"kind", "test", "level", "rest_min", "rpm", "dem_rpm", "direction_up", "t_s", "t_dem_s",
           "dem_window_s", "physical_s", "torque_Nm", "shear_rate_dem_per_s",
           "shear_rate_p90_per_s", "shear_rate_analytic_per_s", "shear_rate_kinetics_per_s",
           "strain_not_fitted", "x_h", "x_d", "x_f", "kinetics_negative_clamps",
@@ -28,7 +28,7 @@ std::vector<std::string> viscometer_row_columns() {
 std::vector<double> viscometer_row_values(const ViscometerRow& r) {
   const MacroRecord& m = r.macro;
   auto d = [](auto x) { return static_cast<double>(x); };
-  return {d(static_cast<int>(r.kind)), d(r.test), d(r.level), r.rest_min, r.rpm,
+  return {d(static_cast<int>(r.kind)), d(r.test), d(r.level), r.rest_min, r.rpm, r.dem_rpm,
           r.direction == SweepDirection::up ? 1.0 : 0.0, m.t_s, m.t_dem_s, m.dem_window_s,
           m.physical_s, r.torque_Nm, m.shear_rate_dem_per_s, m.shear_rate_p90_per_s,
           r.shear_rate_analytic_per_s, m.shear_rate_kinetics_per_s, d(m.strain_not_fitted),
@@ -43,8 +43,13 @@ ViscometerRun::ViscometerRun(const io::CoupledScene& scene, CoupledSample& sampl
                              std::size_t rotor_set)
     : scene_(scene), sample_(sample), rotor_(rotor_set),
       levels_(up_down_protocol(scene.protocol.up_rpm)) {
+  steady_.test = scene.protocol.steady.test == "sem"     ? SteadyTest::sem
+                 : scene.protocol.steady.test == "whole" ? SteadyTest::whole
+                                                         : SteadyTest::drift;
   steady_.min_angle_rad = scene.protocol.steady.min_angle_rad;
   steady_.window_angle_rad = scene.protocol.steady.window_angle_rad;
+  steady_.batch_angle_rad = scene.protocol.steady.batch_angle_rad;
+  steady_.min_batches = static_cast<std::size_t>(scene.protocol.steady.min_batches);
   steady_.rel_tol = scene.protocol.steady.rel_tol;
   steady_.max_window_s = scene.protocol.steady.max_window_s;
   if (scene.rest_min.empty()) throw std::invalid_argument("a viscometer run needs at least one test time");
@@ -64,6 +69,10 @@ double ViscometerRun::omega_of(int level) const {
   return levels_.at(static_cast<std::size_t>(level)).rpm * rpm_to_rad_s;
 }
 
+double ViscometerRun::dem_omega_of(int level) const {
+  return std::max(levels_.at(static_cast<std::size_t>(level)).rpm, scene_.protocol.dem_min_rpm) * rpm_to_rad_s;
+}
+
 std::uint64_t ViscometerRun::macro_steps_now() const {
   const double dt = sample_.world().dt_s();
   return std::max<std::uint64_t>(samples_per_macro_step,
@@ -78,9 +87,13 @@ ViscometerRow ViscometerRun::next() {
   if (p_.finished) throw std::logic_error("ViscometerRun::next: the run is finished");
   if (p_.level < 0) return rest_unit();
   if (p_.in_level) {  // the level's macro steps go on until the torque is steady or time is up
-    LevelTorqueSeries s(omega_of(p_.level), steady_);
+    LevelTorqueSeries s(dem_omega_of(p_.level), steady_);
     for (std::size_t k = 0; k < p_.level_t.size(); ++k) s.add(p_.level_t[k], p_.level_torque[k]);
-    if (s.done()) return level_end_unit();
+    // the DEM never turns the rotor further than the level's physical duration does
+    // (the last macro step's share is clamped to the duration left: the sum may miss it by an ulp)
+    const bool turned_whole_level =
+        p_.level_physical_s >= scene_.protocol.level_duration_s * (1.0 - 1e-12);
+    if (s.done() || turned_whole_level) return level_end_unit();
   }
   return macro_unit();
 }
@@ -93,6 +106,7 @@ ViscometerRow ViscometerRun::level_row(UnitKind kind) const {
   row.level = p_.level;
   row.rest_min = scene_.rest_min[static_cast<std::size_t>(p_.test)];
   row.rpm = L.rpm;
+  row.dem_rpm = std::max(L.rpm, scene_.protocol.dem_min_rpm);
   row.direction = L.direction;
   row.shear_rate_analytic_per_s = 2.0 * L.rpm * rpm_to_rad_s;
   return row;
@@ -116,10 +130,9 @@ ViscometerRow ViscometerRun::rest_unit() {
 
 ViscometerRow ViscometerRun::macro_unit() {
   dem::World& w = sample_.world();
-  const SpeedLevel& L = levels_.at(static_cast<std::size_t>(p_.level));
-  const double omega = L.rpm * rpm_to_rad_s;
+  const double omega = omega_of(p_.level), omega_dem = dem_omega_of(p_.level);
   if (!p_.in_level) {
-    w.set_wall_angular_speed(rotor_, omega);
+    w.set_wall_angular_speed(rotor_, omega_dem);
     p_.in_level = true;
     p_.level_t.clear();
     p_.level_torque.clear();
@@ -143,11 +156,13 @@ ViscometerRow ViscometerRun::macro_unit() {
     torque_sum += torque;
     ++torque_n;
   }
-  // the kinetics advance by the DEM time, within the level's physical duration
+  // the kinetics advance by the physical time of the DEM's strain at the level's speed (the
+  // DEM time itself when the DEM turns at the level's speed), within the level's duration
   const double dem_dt = static_cast<double>(n) * w.dt_s();
-  const double physical = std::clamp(scene_.protocol.level_duration_s - p_.level_physical_s, 0.0, dem_dt);
+  const double strain_time = dem_dt * (omega_dem / omega);
+  const double physical = std::clamp(scene_.protocol.level_duration_s - p_.level_physical_s, 0.0, strain_time);
   ViscometerRow row = level_row(UnitKind::macro_step);
-  row.macro = sample_.end_macro_step(physical);
+  row.macro = sample_.end_macro_step(physical, omega / omega_dem);
   row.torque_Nm = torque_n > 0 ? torque_sum / static_cast<double>(torque_n) : 0.0;
   p_.level_physical_s += physical;
   p_.level_macro_end_t.push_back(w.time_s() - p_.level_start_dem_s);
@@ -158,15 +173,16 @@ ViscometerRow ViscometerRun::macro_unit() {
 ViscometerRow ViscometerRun::level_end_unit() {
   dem::World& w = sample_.world();
   const SpeedLevel& L = levels_.at(static_cast<std::size_t>(p_.level));
-  const double omega = L.rpm * rpm_to_rad_s;
-  LevelTorqueSeries s(omega, steady_);
+  const double omega = omega_of(p_.level), omega_dem = dem_omega_of(p_.level);
+  LevelTorqueSeries s(omega_dem, steady_);
   for (std::size_t k = 0; k < p_.level_t.size(); ++k) s.add(p_.level_t[k], p_.level_torque[k]);
-  // the level's shear rate: the macro steps that end inside the torque's trailing window
-  const double window_start = s.window_s() - steady_.window_angle_rad / omega;
+  // the level's shear rate: the macro steps that end inside the torque's averaging window
+  const LevelTorqueSeries::Window win = s.window();
+  const double slack = 1e-9 * s.window_s();
   double rate_sum = 0.0;
   std::size_t rate_n = 0;
   for (std::size_t k = 0; k < p_.level_macro_end_t.size(); ++k)
-    if (p_.level_macro_end_t[k] > window_start) {
+    if (p_.level_macro_end_t[k] > win.begin_s + slack && p_.level_macro_end_t[k] <= win.end_s + slack) {
       rate_sum += p_.level_macro_rate[k];
       ++rate_n;
     }
@@ -181,6 +197,8 @@ ViscometerRow ViscometerRun::level_end_unit() {
   res.direction = L.direction;
   res.torque_Nm = std::abs(s.mean_Nm());
   res.torque_std_Nm = s.std_Nm();
+  res.torque_sem_Nm = s.sem_Nm();
+  res.dem_rpm = std::max(L.rpm, scene_.protocol.dem_min_rpm);
   res.shear_rate_dem_per_s = rate;
   res.shear_rate_analytic_per_s = 2.0 * omega;
   res.dem_window_s = s.window_s();

@@ -33,6 +33,7 @@ struct ViscometerRow {
   UnitKind kind = UnitKind::rest;
   int test = 0, level = -1;           // level −1: a rest
   double rest_min = 0.0, rpm = 0.0;
+  double dem_rpm = 0.0;               // the DEM's rotor speed (≥ rpm: [protocol] dem_min_rpm)
   SweepDirection direction = SweepDirection::up;
   double torque_Nm = 0.0;             // rotor torque about its axis, mean over the unit's samples
   double shear_rate_analytic_per_s = 0.0;  // 2ω
@@ -86,7 +87,8 @@ class ViscometerRun {
   ViscometerRow macro_unit();
   ViscometerRow level_end_unit();
   ViscometerRow level_row(UnitKind kind) const;  // a row of the current level, its fields set
-  double omega_of(int level) const;
+  double omega_of(int level) const;      // the level's speed (rad/s)
+  double dem_omega_of(int level) const;  // the speed the DEM turns it at: ≥ [protocol] dem_min_rpm
 
   const io::CoupledScene& scene_;
   CoupledSample& sample_;

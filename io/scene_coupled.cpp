@@ -247,6 +247,7 @@ CoupledScene parse_coupled_scene(const std::string& text, const std::string& sou
     {
       s.protocol.steady.min_angle_rad = 5.0 * deg;
       s.protocol.steady.window_angle_rad = 10.0 * deg;
+      s.protocol.steady.batch_angle_rad = 10.0 * deg;
       s.protocol.steady.rel_tol = 0.05;
       s.protocol.steady.max_window_s = 4.0;
       if (auto t = root.optional_table("protocol")) {
@@ -259,11 +260,18 @@ CoupledScene parse_coupled_scene(const std::string& text, const std::string& sou
         s.protocol.level_duration_s = t->number_or(
             "level_duration_s", s.protocol.level_duration_s,
             NumberRange::positive().described_as("a physical time per level > 0 (s)"));
+        s.protocol.dem_min_rpm = t->number_or(
+            "dem_min_rpm", 0.0, NumberRange::non_negative().described_as("a rotor speed >= 0 (rpm; 0: off)"));
         if (auto st = t->optional_table("steady")) {
+          s.protocol.steady.test = st->string_or("test", "drift", {"drift", "sem", "whole"});
           const auto angle = NumberRange::non_negative().described_as("an angle >= 0 (degrees)");
           s.protocol.steady.min_angle_rad = deg * st->number_or("min_angle_deg", 5.0, angle);
           s.protocol.steady.window_angle_rad =
               deg * st->number_or("window_angle_deg", 10.0, NumberRange::positive().described_as("an angle > 0 (degrees)"));
+          s.protocol.steady.batch_angle_rad =
+              deg * st->number_or("batch_angle_deg", 10.0, NumberRange::positive().described_as("an angle > 0 (degrees)"));
+          s.protocol.steady.min_batches = static_cast<int>(st->integer_or(
+              "min_batches", 10, NumberRange::closed(2, 100000).described_as("a batch count in [2, 100000]")));
           s.protocol.steady.rel_tol =
               st->number_or("rel_tol", 0.05, NumberRange{0.0, false, 1.0, false, "a relative tolerance in (0, 1)"});
           s.protocol.steady.max_window_s = st->number_or(

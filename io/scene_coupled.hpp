@@ -15,8 +15,9 @@
 //   [rotor]        diameter_mm, thickness_mm, elements, immersion_mm (disc mid-plane below the
 //                  settled bed's surface)
 //   [protocol]     rpm (the up speeds; the down curve mirrors them), level_duration_s (physical
-//                  time per level, for the kinetics), [protocol.steady] min_angle_deg,
-//                  window_angle_deg, rel_tol, max_window_s
+//                  time per level, for the kinetics), dem_min_rpm, [protocol.steady] test
+//                  ("drift" | "sem" | "whole"), min_angle_deg, window_angle_deg, batch_angle_deg,
+//                  min_batches, rel_tol, max_window_s
 //   [coupling]     macro_step_s (DEM time between two kinetics/topology updates),
 //                  strain_neighbour_factor
 //   [dem]          dt_safety, density_scale (inertia scaling, weights kept), skin_mm
@@ -115,8 +116,12 @@ struct SpreadSpec {
 };
 
 struct SteadySpec {
+  std::string test = "drift";     // "drift" (window halves), "sem" (batch means' standard error),
+                                  // "whole" (sem's statistics over the level's whole rotation)
   double min_angle_rad = 0.0;
   double window_angle_rad = 0.0;
+  double batch_angle_rad = 0.0;
+  int min_batches = 10;
   double rel_tol = 0.05;
   double max_window_s = 0.0;
 };
@@ -125,6 +130,10 @@ struct ProtocolSpec {
   std::vector<double> up_rpm{0.5, 1.0, 2.5, 5.0, 10.0};  // §3.3
   double level_duration_s = 30.0;  // physical time per level (assumed: the paper records
                                    // "the rotating time when the pointer was stable")
+  // The slowest speed the DEM turns the rotor at (0: every level at its own): a slower level is
+  // sheared at this speed to the same rotor angle, its strain rates scaled back to the level's
+  // speed for the kinetics, which advance by the physical time of that strain (docs/COUPLING.md §4).
+  double dem_min_rpm = 0.0;
   SteadySpec steady;
 };
 

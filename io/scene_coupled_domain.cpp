@@ -53,6 +53,10 @@ void check_coupled_domain(const CoupledScene& s) {
     throw at(s, "coupling", "macro_step_s",
              "expected a macro step of at most " + num(cd::max_dem_time_s) + " s, got " +
                  num(s.coupling.macro_step_s));
+  if (s.protocol.dem_min_rpm > cd::max_rotor_rpm)
+    throw at(s, "protocol", "dem_min_rpm",
+             "expected a rotor speed of at most " + num(cd::max_rotor_rpm) + " rpm, got " +
+                 num(s.protocol.dem_min_rpm));
   for (double rpm : s.protocol.up_rpm)
     if (rpm > cd::max_rotor_rpm)
       throw at(s, "protocol", "rpm",

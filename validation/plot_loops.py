@@ -45,7 +45,10 @@ def main() -> int:
                 lv = ups[-1:] + lv
             rpm = [l["rpm"] for l in lv]
             t = [l["torque_Nm"] * 1e6 for l in lv]
-            err = [l["torque_std_Nm"] * 1e6 for l in lv]
+            # the error bar: the torque's standard error where the run gives one, else the
+            # spread of its samples (older summaries, windows shorter than two batches)
+            err = [(l.get("torque_sem_Nm") if l.get("torque_sem_Nm") is not None else l["torque_std_Nm"]) * 1e6
+                   for l in lv]
             top = max(top, max(t) if t else 0.0)
             ax.errorbar(rpm, t, yerr=err, color=c, marker=marker, mfc=fill, capsize=2,
                         linestyle="-" if direction == "up" else "--",

@@ -233,7 +233,9 @@ def _viscometer(results):
     L = []
     visc, trends, comb = results["visc"], results["trends"], results["combined"]
     L.append("\n## 2. Viscometer loops (Figs 7–10)\n")
-    L.append("Torque per level (µN·m; the level's steady mean ± its samples' spread; `*` not steady "
+    L.append("Torque per level (µN·m; the level's steady mean ± its samples' spread, then in "
+             "parentheses ± its standard error where the window holds two batches of the run's "
+             "`batch_angle_deg` (docs/COUPLING.md §4); `*` not steady "
              "within its DEM window), loop areas A_u − A_d in µN·m·rpm and in the paper's grids of "
              "50 µN·m × 0.5 rpm (§3.3).\n")
     for reading, sums in visc.items():
@@ -253,6 +255,7 @@ def _viscometer(results):
                     lv = next((x for x in l["levels"] if x["rpm"] == rpm and x["direction"] == dirn), None)
                     row.append("–" if lv is None else
                                f"{lv['torque_Nm'] * 1e6:.0f} ± {lv['torque_std_Nm'] * 1e6:.0f}"
+                               + (f" (± {lv['torque_sem_Nm'] * 1e6:.0f})" if lv.get("torque_sem_Nm") is not None else "")
                                + ("" if lv["steady"] else " *"))
                 rows.append(row)
             rows.append(["A_u − A_d", "µN·m·rpm"] + [f"{l['loop_area_Nm_rpm'] * 1e6:.0f}" for l in loops])

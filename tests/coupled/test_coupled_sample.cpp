@@ -64,6 +64,12 @@ void check_bonds_have(const dem::BondNetwork& b, double k_n, double k_s) {
   CHECK(b.law().k_s == k_s);
 }
 
+// Every unit of a run, at most 2000 of them (a small scene needs a few hundred).
+void run_to_end(driver::ViscometerRun& run) {
+  for (int units = 0; !run.finished() && units < 2000; ++units) run.next();
+  REQUIRE(run.finished());
+}
+
 kinetics::Segment segment(double duration_s, double rate) {
   kinetics::Segment s;
   s.label = rate > 0.0 ? "shear" : "rest";
@@ -158,12 +164,7 @@ TEST_CASE("coupled: with the DEM's shear rate replaced by a fixed one, the kinet
 TEST_CASE("coupled: a viscometer run of two tests ends with a loop per test") {
   Fixture f;
   driver::ViscometerRun run(f.scene, *f.a->sample, f.a->rotor_set);
-  int units = 0;
-  while (!run.finished() && units < 2000) {
-    run.next();
-    ++units;
-  }
-  REQUIRE(run.finished());
+  run_to_end(run);
   const auto& tests = run.progress().tests_done;
   REQUIRE(tests.size() == 2);
   CHECK(tests[0].rest_min == 0.0);
@@ -178,4 +179,78 @@ TEST_CASE("coupled: a viscometer run of two tests ends with a loop per test") {
     }
   }
   CHECK(f.a->sample->population().t_s == Approx(60.0 * 10.0 + 3 * 5.0));  // + 3 levels of 5 s
+}
+
+TEST_CASE("coupled: a rate scale multiplies every measured strain rate, and the kinetics get the scaled one") {
+  // two samples in the same state take the same DEM steps; one scales its rates by one half
+  Fixture f, g;
+  for (Fixture* x : {&f, &g}) {
+    x->a->sample->rest(600.0);
+    x->a->world->set_wall_angular_speed(x->a->rotor_set, 10.0 * 2.0 * M_PI / 60.0);
+    x->a->sample->begin_macro_step();
+    x->a->sample->step_dem(static_cast<std::uint64_t>(std::llround(0.02 / x->a->world->dt_s())));
+  }
+  const driver::MacroRecord one = f.a->sample->end_macro_step(0.02, 1.0);
+  const driver::MacroRecord half = g.a->sample->end_macro_step(0.02, 0.5);
+  REQUIRE(one.shear_rate_dem_per_s > 0.0);
+  CHECK(half.shear_rate_dem_per_s == 0.5 * one.shear_rate_dem_per_s);
+  CHECK(half.shear_rate_p90_per_s == 0.5 * one.shear_rate_p90_per_s);
+  CHECK(half.shear_rate_kinetics_per_s == half.shear_rate_dem_per_s);
+  CHECK(one.shear_rate_kinetics_per_s == one.shear_rate_dem_per_s);
+  CHECK_THROWS_AS(f.a->sample->end_macro_step(0.02, 0.0), std::invalid_argument);
+}
+
+TEST_CASE("coupled: a level slower than dem_min_rpm turns at that speed in the DEM, its kinetics by the strain's time") {
+  std::string text = small_scene;
+  text.replace(text.find("rest_min = [0, 10]"), 18, "rest_min = [0]");
+  text.replace(text.find("level_duration_s = 5"), 20, "level_duration_s = 0.1\ndem_min_rpm = 10");
+  Fixture f;  // the sample of the scene above; the run reads the protocol of this one
+  f.scene = io::parse_coupled_scene(text, "<small viscometer, floor>");
+  driver::ViscometerRun run(f.scene, *f.a->sample, f.a->rotor_set);
+  dem::World& w = *f.a->world;
+  const double ten_rpm = 10.0 * 2.0 * M_PI / 60.0;
+  double physical_in_first_level = 0.0;
+  int units = 0;
+  while (!run.finished() && units < 2000) {
+    const driver::ViscometerRow r = run.next();
+    ++units;
+    if (r.kind != driver::UnitKind::macro_step) continue;
+    CHECK(r.dem_rpm == 10.0);  // 5 rpm and 10 rpm levels alike
+    CHECK(w.wall_state(f.a->rotor_set).omega == Approx(ten_rpm));
+    if (r.rpm == 5.0 && r.direction == driver::SweepDirection::up) {
+      // the 5 rpm level's strain in the DEM takes twice the DEM time at 5 rpm, within its 0.1 s
+      CHECK(r.macro.physical_s == Approx(std::min(2.0 * r.macro.dem_window_s, 0.1 - physical_in_first_level)));
+      physical_in_first_level += r.macro.physical_s;
+    }
+  }
+  REQUIRE(run.finished());
+  const auto& levels = run.progress().tests_done.at(0).levels;
+  REQUIRE(levels.size() == 3);
+  CHECK(levels[0].dem_rpm == 10.0);
+  // the level ends when the DEM has turned its physical rotation (0.1 s at 5 rpm = 0.05 s at 10)
+  CHECK(levels[0].dem_window_s == Approx(0.06).margin(0.011));
+  CHECK_FALSE(levels[0].steady);
+  CHECK(levels[0].shear_rate_analytic_per_s == Approx(2.0 * 5.0 * 2.0 * M_PI / 60.0));  // the level's 2ω
+  CHECK(physical_in_first_level == Approx(0.1));
+  CHECK(f.a->sample->population().t_s == Approx(3 * 0.1));  // every level's duration, no more
+}
+
+TEST_CASE("coupled: the whole-level test turns every level by its physical rotation, then reads it with an error bar") {
+  std::string text = small_scene;
+  text.replace(text.find("rest_min = [0, 10]"), 18, "rest_min = [0]");
+  text.replace(text.find("level_duration_s = 5"), 20, "level_duration_s = 0.12");
+  text.replace(text.find("min_angle_deg = 2"), 17, "test = \"whole\"\nmin_angle_deg = 1\nbatch_angle_deg = 0.5\nmin_batches = 2");
+  Fixture f;  // the sample of the scene above; the run reads the protocol of this one
+  f.scene = io::parse_coupled_scene(text, "<small viscometer, whole levels>");
+  driver::ViscometerRun run(f.scene, *f.a->sample, f.a->rotor_set);
+  run_to_end(run);
+  const auto& levels = run.progress().tests_done.at(0).levels;
+  REQUIRE(levels.size() == 3);
+  for (const auto& l : levels) {
+    CHECK(l.dem_window_s == Approx(0.12).margin(0.021));  // the level's duration, to a macro step
+    CHECK(l.dem_rpm == l.rpm);
+    CHECK(std::isfinite(l.torque_sem_Nm));  // 5 rpm × 0.12 s = 3.6°: 5 batches after the warm-up
+    CHECK(l.torque_sem_Nm > 0.0);
+  }
+  CHECK(f.a->sample->population().t_s == Approx(3 * 0.12));
 }

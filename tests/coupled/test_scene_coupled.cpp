@@ -104,3 +104,26 @@ TEST_CASE("coupled scene bad input: test times that overlap the protocol, an unk
   CHECK_THROWS_AS(io::parse_rest_min_list(""), InputError);
   CHECK(io::parse_rest_min_list("0,5,10") == std::vector<double>{0, 5, 10});
 }
+
+TEST_CASE("coupled scene: the DEM's slowest speed and the standard-error test are read, bad values refused") {
+  const std::string sem = good + "dem_min_rpm = 10\n[protocol.steady]\ntest = \"sem\"\nmin_angle_deg = 30\n"
+                                 "batch_angle_deg = 12\nmin_batches = 6\nrel_tol = 0.04\n";
+  const io::CoupledScene s = io::parse_coupled_scene(sem, "sem.toml");
+  CHECK(s.protocol.dem_min_rpm == 10.0);
+  CHECK(s.protocol.steady.test == "sem");
+  CHECK(s.protocol.steady.batch_angle_rad == Approx(12.0 * 3.14159265358979 / 180.0));
+  CHECK(s.protocol.steady.min_batches == 6);
+  CHECK(s.protocol.steady.rel_tol == 0.04);
+  const io::CoupledScene d = io::parse_coupled_scene(good, "good.toml");
+  CHECK(d.protocol.dem_min_rpm == 0.0);  // off unless asked for
+  CHECK(d.protocol.steady.test == "drift");
+  check(error_for(replace(sem, "dem_min_rpm = 10", "dem_min_rpm = -1")), 7, "protocol.dem_min_rpm",
+        "a rotor speed >= 0");
+  check(error_for(replace(sem, "test = \"sem\"", "test = \"batch\"")), 9, "protocol.steady.test", "sem");
+  check(error_for(replace(sem, "batch_angle_deg = 12", "batch_angle_deg = 0")), 11,
+        "protocol.steady.batch_angle_deg", "an angle > 0");
+  check(error_for(replace(sem, "min_batches = 6", "min_batches = 1")), 12, "protocol.steady.min_batches",
+        "a batch count in [2, 100000]");
+  check(error_for(replace(sem, "min_batches = 6", "min_batches = 6.5")), 12, "protocol.steady.min_batches",
+        "got a floating-point number");
+}
