@@ -393,10 +393,13 @@ def _deviations(a, cfg, runs, results):
         "the bias is not the same at every rest time: it can reverse the small differences the trends compare "
         "(docs/COUPLING.md §7, bench/RESULTS.md \"The converged reference\"). Over a whole loop, against 90° "
         "at every speed (series 1 after 10 min, density scale 100, one packing), the short windows read the "
-        "level torques 2–240 % high and the loop area 9–15 × the reference's 93 grids; the converged loop is "
-        "nearly flat (bench/RESULTS.md \"The window over a whole loop\"): the areas and trends below are "
-        "those of the transients after each speed change. A reference-quality loop costs about half an hour "
-        "of one core per test time at density scale 100 here.",
+        "level torques 2–240 % high and the loop area 9–15 × the reference's 93 grids. Against the protocol "
+        "itself (every level turned whole at its own speed, `[protocol.steady] test = \"whole\"`) the scenes' "
+        "defaults err by 78 % on average and the 0.3 s cap by 82 %; the converged loop is small (47 grids), "
+        "made by the first two up levels, and flat at 4.45–4.80 mN·m elsewhere (bench/RESULTS.md "
+        "\"whole levels\"): the areas and trends below are those of the transients after each speed change. "
+        "A converged loop costs about 40 min of one core per test time at density scale 100 here; the "
+        "`sem` test at 5 % about half of that.",
         f"- **Wall stiffness.** The scenes' walls are k_n = {', '.join(kw)} N/m instead of Table 3's 2e6 N/m "
         "(whose critical step is about 1 µs); measured on one packing, 2e3 → 2e5 N/m moves the torque by "
         "0.5–5 %, inside the packing spread (§7).",
