@@ -100,6 +100,23 @@ def level_torques(loop, direction):
     return {lv["rpm"]: lv["torque_Nm"] for lv in loop["levels"] if lv["direction"] == direction}
 
 
+def level_errors(loop, direction):
+    """{rpm: torque_sem_Nm} of a loop's up or down curve, for the levels that carry one (a
+    standard error by batch means: docs/COUPLING.md §4; None where the window was too short)."""
+    return {lv["rpm"]: lv["torque_sem_Nm"] for lv in loop["levels"]
+            if lv["direction"] == direction and lv.get("torque_sem_Nm") is not None}
+
+
+def resolved_above(a, b, se_a, se_b):
+    """a exceeds b by more than two standard errors of the difference (independent errors)."""
+    return a - b > 2.0 * math.hypot(se_a, se_b)
+
+
+def resolution_note(above, compared):
+    """' (k of m by more than 2 standard errors)' when m comparisons carried error bars."""
+    return f"; {above} of {compared} by more than 2 standard errors" if compared else ""
+
+
 def viscometer_trends(summaries):
     """summaries: the viscometer summary.json dicts of ONE reading (one per series). Returns the
     four trends of the module docstring, each {trend, status, detail, cases}."""
@@ -140,16 +157,21 @@ def viscometer_trends(summaries):
         if len(loops) < 2:
             continue
         ups = [level_torques(l, "up") for l in loops]
-        n = rising = 0
-        for a, b in zip(ups, ups[1:]):
+        errs = [level_errors(l, "up") for l in loops]
+        n = rising = compared = resolved = 0
+        for a, b, ea, eb in zip(ups, ups[1:], errs, errs[1:]):
             for rpm in a:
                 if rpm in b:
                     n += 1
                     rising += b[rpm] > a[rpm]
+                    if rpm in ea and rpm in eb:
+                        compared += 1
+                        resolved += resolved_above(b[rpm], a[rpm], eb[rpm], ea[rpm])
         holds = n > 0 and rising == n
         ok &= holds
         cases.append({"series": series, "holds": holds,
-                      "detail": f"{rising} of {n} (speed, consecutive test times) rise"})
+                      "detail": f"{rising} of {n} (speed, consecutive test times) rise"
+                                + resolution_note(resolved, compared)})
     out.append({"trend": "torque at a given speed rises with rest time (up curve)",
                 "status": NOT_RUN if not cases else (REPRODUCED if ok else NOT_REPRODUCED), "cases": cases})
 
@@ -158,13 +180,17 @@ def viscometer_trends(summaries):
     for series, loops in sorted(by_series.items()):
         for l in loops:
             up, down = level_torques(l, "up"), level_torques(l, "down")
+            eu, ed = level_errors(l, "up"), level_errors(l, "down")
             pairs = [(up[r], down[r]) for r in down if r in up]
             above = sum(1 for a, b in pairs if a > b)
+            with_errors = [r for r in down if r in up and r in eu and r in ed]
+            above_resolved = sum(resolved_above(up[r], down[r], eu[r], ed[r]) for r in with_errors)
             holds = l["loop_area_Nm_rpm"] > 0
             ok &= holds
             cases.append({"series": series, "rest_min": l["rest_min"], "holds": holds,
                           "detail": f"A_u - A_d = {l['loop_area_grids']:.1f} grids; up above down at "
-                                    f"{above} of {len(pairs)} speeds"})
+                                    f"{above} of {len(pairs)} speeds"
+                                    + resolution_note(above_resolved, len(with_errors))})
     out.append({"trend": "up curve above down curve (A_u > A_d in every loop)",
                 "status": NOT_RUN if not cases else (REPRODUCED if ok else NOT_REPRODUCED), "cases": cases})
     return out

@@ -96,6 +96,24 @@ class Viscometer(unittest.TestCase):
         s2_10 = [c for c in above["cases"] if c["series"] == 2 and c["rest_min"] == 10][0]
         self.assertIn("0 of 1 speeds", s2_10["detail"])
 
+    def test_trends_count_what_the_error_bars_resolve(self):
+        # up 2.0 ± 0.3 against down 0.9 ± 0.4 at 5 rpm: 1.1 > 2 × 0.5, resolved; at 10 min the
+        # 5 rpm up torque rises 2.0 -> 2.5, but by less than 2 × hypot(0.3, 0.3) = 0.85
+        s = [{"series": 1, "loops": [loop(0, 1e-4, {5: 2.0, 10: 3.0}, {5: 0.9}),
+                                     loop(10, 2e-4, {5: 2.5, 10: 3.1}, {5: 2.4})]}]
+        for lv in s[0]["loops"][0]["levels"] + s[0]["loops"][1]["levels"]:
+            lv["torque_sem_Nm"] = {(5, "up"): 0.3, (5, "down"): 0.4}.get((lv["rpm"], lv["direction"]))
+        t = {x["trend"]: x for x in ra.viscometer_trends(s)}
+        above = t["up curve above down curve (A_u > A_d in every loop)"]["cases"]
+        self.assertIn("up above down at 1 of 1 speeds; 1 of 1 by more than 2 standard errors", above[0]["detail"])
+        self.assertIn("up above down at 1 of 1 speeds; 0 of 1 by more than 2 standard errors", above[1]["detail"])
+        rises = t["torque at a given speed rises with rest time (up curve)"]["cases"][0]
+        self.assertIn("2 of 2 (speed, consecutive test times) rise; 0 of 1 by more than 2 standard errors",
+                      rises["detail"])
+        # without error bars (older summaries, short windows) nothing is added
+        plain = {x["trend"]: x for x in ra.viscometer_trends(self.summaries())}
+        self.assertNotIn("standard errors", plain["up curve above down curve (A_u > A_d in every loop)"]["cases"][0]["detail"])
+
     def test_a_negative_loop_and_missing_cases(self):
         s = self.summaries()
         s[0]["loops"][1]["loop_area_Nm_rpm"] = -1e-5
