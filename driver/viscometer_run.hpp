@@ -4,10 +4,12 @@
 //   for each test k, starting rest_min[k] after mixing (the paper's rest time t0, §3.1):
 //     rest (kinetics only) up to the test's start, reclassification
 //     for each speed level l of the protocol (0.5 … 10 … 0.5 rpm):
-//       the rotor at the level's speed; macro steps (DEM + shear rate + kinetics + topology)
-//       until the torque is steady (driver/viscometer_analysis.hpp) or the level's DEM time is
-//       up; then the rest of the level's physical duration in the kinetics alone, at the
-//       level's measured shear rate
+//       the rotor at the level's speed (at least [protocol] dem_min_rpm: then the strain
+//       rates are scaled back to the level's speed and the kinetics advance by the strain's
+//       physical time); macro steps (DEM + shear rate + kinetics + topology) until the torque
+//       is steady (driver/viscometer_analysis.hpp), the level's DEM time is up, or the rotor
+//       has turned as far as the level's physical duration turns it; then the rest of that
+//       duration in the kinetics alone, at the level's measured shear rate
 //     the rotor stops; the loop's areas
 //
 // ViscometerRun::next() does ONE unit (a rest, a macro step, or the end of a level) and
