@@ -69,9 +69,11 @@ double ViscometerRun::omega_of(int level) const {
   return levels_.at(static_cast<std::size_t>(level)).rpm * rpm_to_rad_s;
 }
 
-double ViscometerRun::dem_omega_of(int level) const {
-  return std::max(levels_.at(static_cast<std::size_t>(level)).rpm, scene_.protocol.dem_min_rpm) * rpm_to_rad_s;
+double ViscometerRun::dem_rpm_of(int level) const {
+  return std::max(levels_.at(static_cast<std::size_t>(level)).rpm, scene_.protocol.dem_min_rpm);
 }
+
+double ViscometerRun::dem_omega_of(int level) const { return dem_rpm_of(level) * rpm_to_rad_s; }
 
 std::uint64_t ViscometerRun::macro_steps_now() const {
   const double dt = sample_.world().dt_s();
@@ -106,7 +108,7 @@ ViscometerRow ViscometerRun::level_row(UnitKind kind) const {
   row.level = p_.level;
   row.rest_min = scene_.rest_min[static_cast<std::size_t>(p_.test)];
   row.rpm = L.rpm;
-  row.dem_rpm = std::max(L.rpm, scene_.protocol.dem_min_rpm);
+  row.dem_rpm = dem_rpm_of(p_.level);
   row.direction = L.direction;
   row.shear_rate_analytic_per_s = 2.0 * L.rpm * rpm_to_rad_s;
   return row;
@@ -198,7 +200,7 @@ ViscometerRow ViscometerRun::level_end_unit() {
   res.torque_Nm = std::abs(s.mean_Nm());
   res.torque_std_Nm = s.std_Nm();
   res.torque_sem_Nm = s.sem_Nm();
-  res.dem_rpm = std::max(L.rpm, scene_.protocol.dem_min_rpm);
+  res.dem_rpm = dem_rpm_of(p_.level);
   res.shear_rate_dem_per_s = rate;
   res.shear_rate_analytic_per_s = 2.0 * omega;
   res.dem_window_s = s.window_s();

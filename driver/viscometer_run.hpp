@@ -90,7 +90,8 @@ class ViscometerRun {
   ViscometerRow level_end_unit();
   ViscometerRow level_row(UnitKind kind) const;  // a row of the current level, its fields set
   double omega_of(int level) const;      // the level's speed (rad/s)
-  double dem_omega_of(int level) const;  // the speed the DEM turns it at: ≥ [protocol] dem_min_rpm
+  double dem_rpm_of(int level) const;    // the speed the DEM turns it at: ≥ [protocol] dem_min_rpm
+  double dem_omega_of(int level) const;  // the same in rad/s
 
   const io::CoupledScene& scene_;
   CoupledSample& sample_;
