@@ -5,7 +5,10 @@
 # references cost minutes, not hours), one thread; every variant starts from the same settled
 # packing (one settle cache entry: the variants differ only in [protocol.steady] and
 # [protocol] dem_min_rpm). Not a test: about an hour of one core here for all variants.
-#   bench/viscometer_windows/run.sh [OUT_DIR] [THIXODEM] [VARIANT...]   (default build/viscometer_windows, all)
+#   [THREADS=N] bench/viscometer_windows/run.sh [OUT_DIR] [THIXODEM] [VARIANT...]   (default build/viscometer_windows, all)
+# bench/RESULTS.md ran sem05 with THREADS=2, and fullnf again with THREADS=2 into another OUT_DIR
+# (fullnf2: a second trajectory of the same protocol); then, per level against a reference:
+#   /usr/bin/python3 bench/viscometer_windows/levels.py [--replay 0.05] OUT/fullnf OUT/...
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 out=${1:-build/viscometer_windows}
@@ -21,7 +24,8 @@ variants=(
   "d10cap03 drift  5 10 10 10 0.05 0.3 0"   # the validation report's former cap
   "ref90f   drift 90 30 10 10 0.99 100 10"  # ref90 with every level turned at 10 rpm in the DEM
   "full     sem   30 10 10 10 1e-6 1000 10" # every level turned by its whole physical rotation (30 s x its speed) at 10 rpm
-  "fullnf   sem   30 10 10 10 1e-6 1000 0"  # the same at every level's own speed: the real protocol (1.5 h of one core)
+  "fullnf   sem   30 10 10 10 1e-6 1000 0"  # the same at every level's own speed: the real protocol (40 min of one core)
+  "sem05    sem   30 10 10 10 0.05 1000 0"  # the sem test at 5 %, every level at its own speed
 )
 want=("$@")
 for v in "${variants[@]}"; do
@@ -37,6 +41,6 @@ for v in "${variants[@]}"; do
   grep -q "^density_scale = 100" "$out/$name.toml" && grep -q "^rest_min = \[10\]" "$out/$name.toml" &&
     grep -q "^dem_min_rpm = $floor" "$out/$name.toml" ||
     { echo "run.sh: $base no longer has the lines this script edits" >&2; exit 1; }
-  [[ -f $out/$name/summary.json ]] || "$exe" run "$out/$name.toml" -o "$out/$name" --threads 1 -q
+  [[ -f $out/$name/summary.json ]] || "$exe" run "$out/$name.toml" -o "$out/$name" --threads "${THREADS:-1}" -q
 done
-/usr/bin/python3 bench/viscometer_windows/compare.py "$out"/ref90 "$out"/a30 "$out"/d10cap3 "$out"/d10cap03
+/usr/bin/python3 bench/viscometer_windows/compare.py "$out"/fullnf "$out"/ref90 "$out"/a30 "$out"/d10cap3 "$out"/d10cap03
