@@ -399,7 +399,9 @@ def _deviations(a, cfg, runs, results):
         "made by the first two up levels, and flat at 4.45–4.80 mN·m elsewhere (bench/RESULTS.md "
         "\"whole levels\"): the areas and trends below are those of the transients after each speed change. "
         "A converged loop costs about 40 min of one core per test time at density scale 100 here; the "
-        "`sem` test at 5 % about half of that.",
+        "`sem` test at 5 % about a third of that. Two whole-level runs of the same protocol and packing "
+        "(another thread count: another trajectory) differ by 14 % per level and 4.6 × in loop area, so a "
+        "converged loop is a mean over trajectories.",
         f"- **Wall stiffness.** The scenes' walls are k_n = {', '.join(kw)} N/m instead of Table 3's 2e6 N/m "
         "(whose critical step is about 1 µs); measured on one packing, 2e3 → 2e5 N/m moves the torque by "
         "0.5–5 %, inside the packing spread (§7).",
