@@ -131,9 +131,7 @@ std::vector<double> LevelTorqueSeries::batch_means(std::size_t first, std::size_
 double LevelTorqueSeries::sem_Nm() const {
   const Window w = window();
   if (w.batches < 2 || w.end <= w.first) return std::numeric_limits<double>::quiet_NaN();
-  const double t_first = c_.test == SteadyTest::drift ? t_.back() - c_.window_angle_rad / omega_
-                                                      : c_.min_angle_rad / omega_;
-  std::vector<double> means = batch_means(w.first, w.end, t_first);
+  std::vector<double> means = batch_means(w.first, w.end, w.begin_s);
   if (means.size() > w.batches) means.resize(w.batches);  // drift: the partial batch at the end
   if (means.size() < 2) return std::numeric_limits<double>::quiet_NaN();
   double m = 0.0;

@@ -27,9 +27,9 @@
 //   (tests/coupled/test_viscometer_analysis.cpp).
 // * whole: the sem test's statistics, but the level never ends early: it ends when the rotor has
 //   turned as far as the level's physical duration turns it (the caller's rule) or at
-//   `max_window_s`; `steady` then says whether the standard error is within `rel_tol`. The
-//   bed's structure keeps changing over the thousands of degrees a level turns (a hysteresis
-//   loop is made by that rotation, bench/RESULTS.md), which no shorter window can see.
+//   `max_window_s`; `steady` then says whether the standard error is within `rel_tol`. It is
+//   the protocol itself, the reference the shorter windows are measured against (a shorter
+//   level also hands the next one another bed: bench/RESULTS.md "whole levels").
 // The level's torque is the test's mean, with the standard deviation of the samples in it and
 // the standard error of that mean (batch means of `batch_angle_rad` over the same samples; NaN
 // with fewer than two full batches). A level that reaches `max_window_s` of DEM time without

@@ -113,7 +113,7 @@ def resolved_above(a, b, se_a, se_b):
 
 
 def resolution_note(above, compared):
-    """' (k of m by more than 2 standard errors)' when m comparisons carried error bars."""
+    """'; k of m by more than 2 standard errors' when m comparisons carried error bars, else ''."""
     return f"; {above} of {compared} by more than 2 standard errors" if compared else ""
 
 
